@@ -1,0 +1,9 @@
+#include "core/kinds.h"
+
+namespace modeshaper::internal {
+
+std::vector<JobKind> BuiltinKinds() {
+  return {SpecifyKind(), SimulateKind()};
+}
+
+}  // namespace modeshaper::internal

@@ -1,0 +1,14 @@
+#pragma once
+// The table of built-in job kinds. Each kind lives in its own module and exposes one factory.
+#include <vector>
+
+#include "modeshaper/job.h"
+
+namespace modeshaper::internal {
+
+JobKind SpecifyKind();
+JobKind SimulateKind();
+
+std::vector<JobKind> BuiltinKinds();
+
+}  // namespace modeshaper::internal

@@ -1,0 +1,138 @@
+#include "sim/sim_json.h"
+
+#include <cmath>
+#include <numbers>
+
+namespace modeshaper::sim {
+namespace {
+constexpr double kHalfPi = std::numbers::pi / 2.0;
+}
+
+SinusoidalInput ReadSinusoids(const Reader& r, Eigen::Index inputs) {
+  SinusoidalInput u;
+  for (std::size_t k = 0; k < r.Size(); ++k) {
+    Reader s = r.At(k);
+    s.OnlyKeys({"omega", "amplitude", "phase", "harmonic"});
+    Sinusoid term;
+    term.omega = s.Number("omega");
+    if (term.omega < 0) s.At("omega").Fail("must be >= 0");
+    Eigen::VectorXd amp = s.At("amplitude").Vector();
+    Eigen::VectorXd phase = s.Find("phase") ? s.At("phase").Vector() : Eigen::VectorXd::Zero(amp.size());
+    if (amp.size() != inputs) {
+      s.At("amplitude").Fail("has " + std::to_string(amp.size()) + " entries, the system has " +
+                             std::to_string(inputs) + " inputs");
+    }
+    if (phase.size() != inputs) {
+      s.At("phase").Fail("has " + std::to_string(phase.size()) + " entries, the system has " +
+                         std::to_string(inputs) + " inputs");
+    }
+    term.phasor.resize(inputs);
+    for (Eigen::Index i = 0; i < inputs; ++i) term.phasor(i) = std::polar(amp(i), phase(i) - kHalfPi);
+    u.push_back(std::move(term));
+  }
+  return u;
+}
+
+Json SinusoidsJson(const SinusoidalInput& u) {
+  Json out = Json::array();
+  for (const auto& s : u) {
+    Json amp = Json::array(), phase = Json::array();
+    for (Eigen::Index i = 0; i < s.phasor.size(); ++i) {
+      amp.push_back(std::abs(s.phasor(i)));
+      phase.push_back(std::remainder(std::arg(s.phasor(i)) + kHalfPi, 2.0 * std::numbers::pi));
+    }
+    out.push_back({{"omega", s.omega}, {"amplitude", amp}, {"phase", phase}});
+  }
+  return out;
+}
+
+Reference ReadReference(const Reader& r, Eigen::Index states) {
+  r.OnlyKeys({"period", "states"});
+  Reference ref;
+  ref.period = r.Positive("period");
+  ref.states = r.At("states").Matrix();
+  if (ref.states.rows() != states || ref.states.cols() < 2) {
+    r.At("states").Fail("must have N = " + std::to_string(states) + " rows and at least 2 columns");
+  }
+  return ref;
+}
+
+Eigen::VectorXd ReferenceAt(const Reference& ref, double t) {
+  const Eigen::Index k = ref.states.cols();
+  double s = std::fmod(t, ref.period);
+  if (s < 0) s += ref.period;
+  const double pos = s / ref.period * double(k);
+  const Eigen::Index i = static_cast<Eigen::Index>(std::floor(pos)) % k;
+  const double frac = pos - std::floor(pos);
+  return (1.0 - frac) * ref.states.col(i) + frac * ref.states.col((i + 1) % k);
+}
+
+ResponseOptions ReadResponseOptions(const Reader& spec) {
+  ResponseOptions o;
+  o.settling_tolerance = spec.Number("settling_tolerance", o.settling_tolerance);
+  if (!(o.settling_tolerance > 0 && o.settling_tolerance < 1)) {
+    spec.At("settling_tolerance").Fail("must be in (0, 1)");
+  }
+  o.max_output_samples = spec.IntegerIn("max_output_samples", 2, 1000000, o.max_output_samples);
+  return o;
+}
+
+namespace {
+
+Json FinalPeriodFidelity(const LtiResponse& r, double period, const Reference* reference) {
+  const double dt = r.times(1) - r.times(0);
+  const Eigen::Index per = static_cast<Eigen::Index>(std::llround(period / dt));
+  const Eigen::Index k = r.times.size();
+  if (per < 2 || per > k) return nullptr;
+  const Eigen::Index start = k - per;
+  Json out = {{"window_start", r.times(start)}, {"window_end", r.times(k - 1)}};
+  Json vs_steady = Json::array(), vs_ref = Json::array();
+  for (Eigen::Index i = 0; i < r.states.rows(); ++i) {
+    Eigen::VectorXd s = r.states.row(i).segment(start, per).transpose();
+    vs_steady.push_back(Correlation(s, r.steady.row(i).segment(start, per).transpose()));
+    if (reference != nullptr) {
+      Eigen::VectorXd m(per);
+      for (Eigen::Index j = 0; j < per; ++j) m(j) = ReferenceAt(*reference, r.times(start + j))(i);
+      m.array() -= m.mean();
+      vs_ref.push_back(Correlation(s, m));
+    }
+  }
+  out["correlation_vs_steady_state"] = vs_steady;
+  if (reference != nullptr) out["correlation_vs_reference"] = vs_ref;
+  return out;
+}
+
+}  // namespace
+
+Json ResponseJson(const LtiResponse& r, const ResponseOptions& o, const Reference* reference) {
+  Settling st = AmplitudeSettling(r, o.settling_tolerance);
+  Json out;
+  out["method"] = "closed-form steady state + matrix-exponential transient";
+  out["steady_state_amplitude"] = r.steady_amplitude;
+  out["spectral_abscissa"] = r.spectral_abscissa;
+  out["settling"] = {{"tolerance", st.tolerance},
+                     {"reached", st.reached},
+                     {"time", st.reached ? Json(st.time) : Json(nullptr)},
+                     {"predicted_time", std::isfinite(st.predicted_time) ? Json(st.predicted_time) : Json(nullptr)}};
+  const double period = o.period > 0 ? o.period : (reference ? reference->period : 0.0);
+  if (period > 0 && r.times.size() > 1) {
+    const double shape = ShapeSettlingTime(r, period, o.shape_threshold);
+    out["settling"]["shape_threshold"] = o.shape_threshold;
+    out["settling"]["shape_time"] = shape >= 0 ? Json(shape) : Json(nullptr);
+    out["final_period"] = FinalPeriodFidelity(r, period, reference);
+  }
+  const Eigen::Index k = r.times.size();
+  const Eigen::Index stride = std::max<Eigen::Index>(1, (k + o.max_output_samples - 1) / o.max_output_samples);
+  Json times = Json::array(), states = Json::array(), inputs = Json::array();
+  for (Eigen::Index j = 0; j < k; j += stride) times.push_back(r.times(j));
+  Eigen::Index cols = static_cast<Eigen::Index>(times.size());
+  Eigen::MatrixXd zs(r.states.rows(), cols), us(r.inputs.rows(), cols);
+  for (Eigen::Index c = 0; c < cols; ++c) {
+    zs.col(c) = r.states.col(c * stride);
+    us.col(c) = r.inputs.col(c * stride);
+  }
+  out["samples"] = {{"stride", stride}, {"times", times}, {"states", ToJson(zs)}, {"inputs", ToJson(us)}};
+  return out;
+}
+
+}  // namespace modeshaper::sim

@@ -1,0 +1,1 @@
+# Cross-component tests are registered here by the components that need them.
