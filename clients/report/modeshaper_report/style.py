@@ -66,16 +66,21 @@ class Figure:
                 "svg": self.svg, "width_px": self.width_px, "height_px": self.height_px}
 
 
-def height_for_rows(rows):
-    """Figure height in inches for ``rows`` rows of panels (fixed width, whole pixels)."""
-    return round((HEADER_IN + ROW_IN * rows) * DPI) / DPI
+def height_px(rows, row_in=ROW_IN):
+    """Figure height in whole pixels for ``rows`` rows of panels of ``row_in`` inches."""
+    return int(round((HEADER_IN + row_in * rows) * DPI))
 
 
-def new_figure(rows=1, cols=1, sharex=False, row_in=None):
+def _inches(px):
+    # A quarter pixel over, so that neither truncation nor rounding of px / DPI * DPI loses one.
+    return (px + 0.25) / DPI
+
+
+def new_figure(rows=1, cols=1, sharex=False, row_in=ROW_IN):
     """A figure of the standard width with rows x cols panels; axes always a 2-D array."""
     with plt.rc_context(RC):
-        h = height_for_rows(rows) if row_in is None else round((HEADER_IN + row_in * rows) * DPI) / DPI
-        fig, axes = plt.subplots(rows, cols, figsize=(WIDTH_IN, h), sharex=sharex, squeeze=False,
+        h = _inches(height_px(rows, row_in))
+        fig, axes = plt.subplots(rows, cols, figsize=(_inches(WIDTH_PX), h), sharex=sharex, squeeze=False,
                                  layout="constrained")
     return fig, axes
 
@@ -86,9 +91,10 @@ def save(fig, outdir, name, title, caption=""):
         fig.suptitle(title, fontsize=12, fontweight="bold")
         w, h = fig.get_size_inches()
         fig.savefig(os.path.join(outdir, name + ".png"), dpi=DPI, facecolor="white")
+        fig.set_layout_engine("none")  # the SVG reuses the PNG's layout instead of solving it again
         fig.savefig(os.path.join(outdir, name + ".svg"), facecolor="white", metadata={"Date": None})
     plt.close(fig)
-    return Figure(name, title, caption, int(round(w * DPI)), int(round(h * DPI)))
+    return Figure(name, title, caption, int(w * DPI), int(h * DPI))
 
 
 def legend_once(fig, axes, ncol=4):
