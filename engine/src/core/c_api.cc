@@ -25,6 +25,7 @@ char* Dup(const std::string& s) {
 std::string InternalError(const char* what) {
   modeshaper::Json j = {{"engine_version", MODESHAPER_VERSION},
                         {"status", "error"},
+                        {"wall_time_s", 0.0},
                         {"error", modeshaper::ErrorJson({modeshaper::ErrorCode::kInternal, what, ""})}};
   return j.dump();
 }
@@ -75,6 +76,7 @@ char* ms_validate_job(const char* job_json, size_t length) {
     if (job.is_discarded()) {
       return Dup(modeshaper::Json{{"engine_version", MODESHAPER_VERSION},
                                   {"status", "error"},
+                        {"wall_time_s", 0.0},
                                   {"error", modeshaper::ErrorJson({modeshaper::ErrorCode::kInvalidJson,
                                                                    "job text is not valid JSON", ""})}}
                      .dump());

@@ -161,11 +161,13 @@ Json RunJobText(std::string_view text, const JobContext::ProgressFn& progress,
   if (job.is_discarded()) {
     return {{"engine_version", MODESHAPER_VERSION},
             {"status", "error"},
+            {"wall_time_s", 0.0},
             {"error", ErrorJson({ErrorCode::kInvalidJson, "job text is not valid JSON", ""})}};
   }
   if (!job.is_object()) {
     return {{"engine_version", MODESHAPER_VERSION},
             {"status", "error"},
+            {"wall_time_s", 0.0},
             {"error", ErrorJson({ErrorCode::kInvalidSpec, "job: expected an object", ""})}};
   }
   return RunJob(job, progress, cancel_flag);

@@ -3,6 +3,7 @@
 // templated on the scalar; the base instantiates it with double for values and with
 // Eigen::AutoDiffScalar for exact derivatives in the physical parameters. The gains enter as
 // A~ = A - B K, whose derivative d A~ / d K(i,j) = -B(:, i) e_j^T is written in closed form.
+#include <Eigen/Dense>
 #include <unsupported/Eigen/AutoDiff>
 
 #include "modeshaper/models/plant_model.h"
@@ -70,6 +71,11 @@ class PhysicalModel : public PlantModel {
     for (int i = 0; i < np; ++i) x(i) = AutoDiff(p(i), np, i);
     MatT<AutoDiff> a, b;
     self().Build(x, &a, &b);
+    // Constants built inside a model carry empty derivative vectors; Eigen's AutoDiff drops
+    // derivatives when such a scalar meets a full one in a compound assignment, so give every
+    // entry a full-length vector before combining them.
+    MakeCoherent(&a, np);
+    MakeCoherent(&b, np);
     const Eigen::MatrixXd k = Gains(p);
     std::vector<Eigen::Triplet<double>> trip;
     Derivatives d;
@@ -117,6 +123,11 @@ class PhysicalModel : public PlantModel {
   }
 
  private:
+  static void MakeCoherent(MatT<AutoDiff>* m, int np) {
+    for (Eigen::Index i = 0; i < m->rows(); ++i)
+      for (Eigen::Index j = 0; j < m->cols(); ++j)
+        if ((*m)(i, j).derivatives().size() != np) (*m)(i, j).derivatives() = Eigen::VectorXd::Zero(np);
+  }
   const Derived& self() const { return static_cast<const Derived&>(*this); }
   Eigen::MatrixXd Gains(const Eigen::VectorXd& p) const {
     const int n = states();
