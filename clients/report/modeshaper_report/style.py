@@ -98,15 +98,16 @@ def save(fig, outdir, name, title, caption=""):
 
 
 def legend_once(fig, axes, ncol=4):
-    """One legend for a panel grid, above the top panel, from the first labelled axes (the
+    """One legend for a panel grid, above the top panel, with every label any panel uses (the
     constrained layout makes room for it)."""
     del fig
+    seen = {}
     for ax in axes.flat:
-        handles, labels = ax.get_legend_handles_labels()
-        if handles:
-            axes.flat[0].legend(handles, labels, loc="lower right", bbox_to_anchor=(1.0, 1.0),
-                                ncol=ncol, frameon=False, borderaxespad=0.2)
-            return
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    if seen:
+        axes.flat[0].legend(list(seen.values()), list(seen), loc="lower right", bbox_to_anchor=(1.0, 1.0),
+                            ncol=ncol, frameon=False, borderaxespad=0.2)
 
 
 def chunks(seq, size=MAX_PANELS):

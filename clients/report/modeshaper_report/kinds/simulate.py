@@ -64,11 +64,11 @@ def render_response(ctx, r, prefix, title, labels, ref, period):
         curves.insert(0, ("desired (job reference)", style.DESIRED, "-", common.periodic_reference(*ref)))
     if period is not None and period > 0:
         window = common.final_window(r, samples, period)
+        title = ("Response against the desired response (Fig. 27)" if ref is not None
+                 else "Last full period of the response (no reference in the job, or no --job)")
         sec.figures += common.comparison_figures(
-            ctx.outdir, prefix + "_comparison", labels, window, curves,
-            "Response against the desired response (Fig. 27)",
-            f"The last full period, {window[0]:.4g}-{window[1]:.4g} s."
-            + ("" if ref is not None else " No reference in the job (or no --job): response only."))
+            ctx.outdir, prefix + "_comparison", labels, window, curves, title,
+            f"The last full period, {window[0]:.4g}-{window[1]:.4g} s.")
     t = fidelity_table(r, labels)
     if t is not None:
         sec.tables.append(t)

@@ -55,7 +55,11 @@ def _layout(ctx, d):
         else:
             names.append(trajs[j].name + "_dot" if role == "velocity" else f"derived {j + 1}")
             per_state.append(None)
-    return common.state_labels(d.n, names=names), per_state
+    labels = common.state_labels(d.n, names=names)
+    for label, (role, _) in zip(labels, roles):
+        if role == "velocity":
+            label.unit = "job units/s"
+    return labels, per_state
 
 
 def _desired_figures(ctx, d, labels, per_state):
