@@ -1,6 +1,7 @@
 // modeshaper: command-line front end of the engine.
 //   modeshaper run JOB.json|- [--out FILE] [--compact] [--progress]   run in-process
 //   modeshaper validate JOB.json|-                                     check a job, no numerics
+//   modeshaper summary RESULT.json|-                                   brief report of a result
 //   modeshaper kinds | version
 // Exit codes: 0 ok, 1 job failed (typed error JSON written), 2 usage or I/O error.
 #include <cstdio>
@@ -13,6 +14,7 @@
 
 #include "modeshaper/job.h"
 #include "modeshaper/version.h"
+#include "summary.h"
 
 namespace {
 
@@ -21,6 +23,7 @@ constexpr int kOk = 0, kJobFailed = 1, kUsage = 2;
 void Usage() {
   std::cerr << "usage: modeshaper run JOB.json|- [--out FILE] [--compact] [--progress]\n"
                "       modeshaper validate JOB.json|-\n"
+               "       modeshaper summary RESULT.json|-\n"
                "       modeshaper kinds\n"
                "       modeshaper version\n";
 }
@@ -104,6 +107,7 @@ int main(int argc, char** argv) {
   args.erase(args.begin());
   if (cmd == "run") return Run(args, false);
   if (cmd == "validate") return Run(args, true);
+  if (cmd == "summary") return modeshaper::cli::Summary(args);
   if (cmd == "version") {
     std::cout << MODESHAPER_VERSION << "\n";
     return kOk;

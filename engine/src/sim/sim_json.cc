@@ -99,6 +99,15 @@ Json FinalPeriodFidelity(const LtiResponse& r, double period, const Reference* r
   }
   out["correlation_vs_steady_state"] = vs_steady;
   if (reference != nullptr) out["correlation_vs_reference"] = vs_ref;
+  // The last period at full rate, for plotting the steady shape (figs. 21, 27).
+  Json times = Json::array();
+  for (Eigen::Index j = start; j < k; ++j) times.push_back(r.times(j));
+  out["samples"] = {{"times", times}, {"states", ToJson(Eigen::MatrixXd(r.states.middleCols(start, per)))}};
+  if (reference != nullptr) {
+    Eigen::MatrixXd ref(r.states.rows(), per);
+    for (Eigen::Index j = 0; j < per; ++j) ref.col(j) = ReferenceAt(*reference, r.times(start + j));
+    out["samples"]["reference"] = ToJson(ref);
+  }
   return out;
 }
 

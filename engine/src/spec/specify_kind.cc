@@ -1,5 +1,6 @@
 // The `specify` job kind: JSON <-> SpecifyProblem / SpecifyResult.
 #include <numbers>
+#include <sstream>
 
 #include "core/kinds.h"
 #include "modeshaper/spec/specify.h"
@@ -232,6 +233,59 @@ Json ResultJson(const SpecifyProblem& p, const spec::SpecifyResult& r) {
   return out;
 }
 
+std::string Num(double v, int precision = 3) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << v;
+  return s.str();
+}
+
+// A few lines a person reads first (the CLI's `summary`).
+Json SummaryLines(const Json& r) {
+  Json lines = Json::array();
+  lines.push_back("N = " + std::to_string(r["states"].get<int>()) + " states, H = " +
+                  std::to_string(r["harmonics"].get<int>()) + " harmonics, period " +
+                  Num(r["period"].get<double>(), 6) + " s, zeta " + Num(r["damping_ratio"].get<double>()));
+  auto min_of = [](const Json& v) {
+    double m = 1e300;
+    for (const auto& x : v) m = std::min(m, x.get<double>());
+    return m;
+  };
+  lines.push_back("Fourier representation vs desired: correlation (eq. 16) min " +
+                  Num(min_of(r["fidelity"]["fourier_vs_desired"]["correlation"]), 4));
+  if (r["a_tilde"].is_null()) {
+    lines.push_back(std::to_string(r["unspecified_eigenstates"].get<int>()) + " eigenstates unspecified: A~ not determined");
+    return lines;
+  }
+  const Json& c = r["checks"];
+  lines.push_back("A~ = X Lambda X^-1 real (max |Im| " + Num(c["imag_residual"].get<double>()) +
+                  "), eigenvalues match to " + Num(c["eigenvalue_relative_error"].get<double>()) +
+                  " relative, cond(X~) = " + Num(c["condition_number"].get<double>()));
+  const Json& f = r["forcing"];
+  double worst = 0;
+  for (const auto& h : f["exact"]["sinusoids"]) worst = std::max(worst, h["residual"].get<double>());
+  lines.push_back(std::to_string(f["inputs"].get<int>()) + " input(s): exact forcing (eq. 52) residual max " + Num(worst) +
+                  ", predicted fidelity min " + Num(min_of(f["exact"]["fidelity"]), 6) +
+                  "; light-damping forcing (eq. 55) fidelity min " + Num(min_of(f["approximate"]["fidelity"]), 6));
+  if (r.contains("simulation")) {
+    const Json& st = r["simulation"]["settling"];
+    std::string line = "simulation from " + r["simulation"]["initial_state"].get<std::string>() + ": ";
+    line += st["reached"].get<bool>() ? "within " + Num(100 * st["tolerance"].get<double>()) + " % of steady state after " +
+                                           Num(st["time"].get<double>(), 5) + " s"
+                                     : "not within " + Num(100 * st["tolerance"].get<double>()) +
+                                           " % of steady state in the run (predicted at " +
+                                           (st["predicted_time"].is_null() ? std::string("never") : Num(st["predicted_time"].get<double>(), 5) + " s") + ")";
+    if (st.contains("shape_time"))
+      line += st["shape_time"].is_null() ? "; shape never correlated >= 0.99"
+                                         : "; shape correlation >= 0.99 from " + Num(st["shape_time"].get<double>(), 5) + " s";
+    lines.push_back(line);
+    const Json& fp = r["simulation"]["final_period"];
+    if (!fp.is_null() && fp.contains("correlation_vs_reference"))
+      lines.push_back("final period vs Fourier representation: correlation min " + Num(min_of(fp["correlation_vs_reference"]), 6));
+  }
+  return lines;
+}
+
 Json SimulationJson(const SpecifyProblem& p, const spec::SpecifyResult& r, const SimulateOptions& o,
                     const JobContext& ctx) {
   const auto u = spec::ForcingInput(o.exact ? *r.exact : *r.approx, r.omega);
@@ -272,6 +326,7 @@ JobKind SpecifyKind() {
       ctx.Progress(0.5, "simulate");
       out["simulation"] = SimulationJson(p, r, sim_opts, ctx);
     }
+    out["summary"] = SummaryLines(out);
     return out;
   };
   return k;
