@@ -39,6 +39,8 @@ if(MODESHAPER_BUILD_BENCHMARKS)
 endif()
 
 add_subdirectory(engine)
+add_subdirectory(idl)
+add_subdirectory(service)
 add_subdirectory(clients)
 if(MODESHAPER_BUILD_TESTS)
   add_subdirectory(tests)

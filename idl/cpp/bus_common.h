@@ -1,0 +1,64 @@
+#pragma once
+// What every participant on the modeshaper bus shares: topic and profile names, loading the
+// Fast DDS XML profiles (a file, else the embedded copy of deploy/fastdds/modeshaper.xml), and
+// job-id helpers. The server shim, the plant, the SDK and the benchmarks all build on this.
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+
+#include "modeshaper_bus.h"
+
+namespace modeshaper::bus {
+
+inline constexpr const char* kRequestTopic = "modeshaper/job_request";
+inline constexpr const char* kControlTopic = "modeshaper/job_control";
+inline constexpr const char* kStatusTopic = "modeshaper/job_status";
+inline constexpr const char* kResultTopic = "modeshaper/job_result";
+inline constexpr const char* kServerInfoTopic = "modeshaper/server_info";
+inline constexpr const char* kPlantStateTopic = "modeshaper/plant_state";
+inline constexpr const char* kPlantCommandTopic = "modeshaper/plant_command";
+
+inline constexpr const char* kParticipantProfile = "modeshaper.participant";
+inline constexpr const char* kRequestWriterProfile = "modeshaper.request_writer";
+inline constexpr const char* kRequestReaderProfile = "modeshaper.request_reader";
+inline constexpr const char* kStateWriterProfile = "modeshaper.state_writer";
+inline constexpr const char* kStateReaderProfile = "modeshaper.state_reader";
+inline constexpr const char* kServerInfoWriterProfile = "modeshaper.server_info_writer";
+inline constexpr const char* kServerInfoReaderProfile = "modeshaper.server_info_reader";
+inline constexpr const char* kPlantStateWriterProfile = "modeshaper.plant_state_writer";
+inline constexpr const char* kPlantStateReaderProfile = "modeshaper.plant_state_reader";
+inline constexpr const char* kPlantCommandWriterProfile = "modeshaper.plant_command_writer";
+inline constexpr const char* kPlantCommandReaderProfile = "modeshaper.plant_command_reader";
+
+// Environment variable naming a profiles file for every modeshaper process.
+inline constexpr const char* kProfilesEnv = "MODESHAPER_DDS_PROFILES";
+// Environment variable overriding the DDS domain id (default 0).
+inline constexpr const char* kDomainEnv = "MODESHAPER_DDS_DOMAIN";
+
+const char* EmbeddedProfilesXml();
+
+// Loads `path` (or $MODESHAPER_DDS_PROFILES when path is empty, else the embedded profiles)
+// once per process. Returns false and fills *why when the file cannot be loaded.
+bool LoadProfiles(const std::string& path, std::string* why);
+
+// The domain id from $MODESHAPER_DDS_DOMAIN when `domain` < 0, else `domain`.
+int ResolveDomain(int domain);
+
+// A participant from the modeshaper participant profile; nullptr and *why on failure.
+eprosima::fastdds::dds::DomainParticipant* CreateParticipant(int domain, const std::string& name,
+                                                             std::string* why);
+// Deletes every entity of the participant, then the participant.
+void DeleteParticipant(eprosima::fastdds::dds::DomainParticipant* participant);
+
+using JobIdBytes = std::array<std::uint8_t, 16>;
+std::string JobIdHex(const JobIdBytes& id);
+// 32 hex digits (dashes allowed, as in a UUID); false on anything else.
+bool ParseJobId(const std::string& text, JobIdBytes* id);
+JobIdBytes RandomJobId();
+
+// Quotes a string as a DDS-SQL literal for a content-filter parameter.
+std::string SqlLiteral(const std::string& value);
+
+}  // namespace modeshaper::bus

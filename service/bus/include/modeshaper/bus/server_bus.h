@@ -1,0 +1,116 @@
+/* modeshaper server bus: the Fast DDS endpoints of one design server behind a C ABI.
+ *
+ * The Rust host (service/modeshaperd) links this library; this side knows nothing of Rust.
+ * Callbacks run on Fast DDS listener threads and must return quickly. Every publish function
+ * is thread-safe. Strings are NUL-terminated UTF-8 and are copied before a call returns.
+ */
+#ifndef MODESHAPER_BUS_SERVER_BUS_H_
+#define MODESHAPER_BUS_SERVER_BUS_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct msb_server msb_server;
+
+/* The RTPS identity of a request sample (writer GUID + sequence number), opaque to the host;
+ * handed back on the reply so that it carries related_sample_identity. */
+typedef struct msb_sample_identity {
+  uint8_t bytes[24];
+  int valid;
+} msb_sample_identity;
+
+typedef struct msb_request {
+  const uint8_t* job_id; /* 16 bytes */
+  const char* client_id;
+  const char* target;
+  const char* kind;
+  const char* job_json;
+  size_t job_json_len;
+  double deadline_s;
+  msb_sample_identity identity;
+} msb_request;
+
+/* Values of the IDL enums (idl/modeshaper_bus.idl). */
+enum { MSB_ACTION_CANCEL = 1 };
+enum {
+  MSB_STATE_QUEUED = 1,
+  MSB_STATE_RUNNING = 2,
+  MSB_STATE_SUCCEEDED = 3,
+  MSB_STATE_FAILED = 4,
+  MSB_STATE_CANCELLED = 5,
+  MSB_STATE_TIMED_OUT = 6,
+  MSB_STATE_REJECTED = 7
+};
+enum { MSB_OUTCOME_OK = 1, MSB_OUTCOME_ERROR = 2 };
+
+typedef void (*msb_request_fn)(void* user, const msb_request* request);
+typedef void (*msb_control_fn)(void* user, const uint8_t* job_id, int action, const char* client_id);
+
+typedef struct msb_server_config {
+  int domain;                /* < 0: $MODESHAPER_DDS_DOMAIN, else 0 */
+  const char* server_id;     /* requests are content-filtered on target = server_id */
+  const char* profiles_path; /* NULL or "": $MODESHAPER_DDS_PROFILES, else the embedded profiles */
+  void* user;
+  msb_request_fn on_request;
+  msb_control_fn on_control;
+} msb_server_config;
+
+typedef struct msb_status {
+  const uint8_t* job_id;
+  const char* client_id;
+  int state;
+  double progress;
+  const char* stage;
+  const char* message;
+} msb_status;
+
+typedef struct msb_result {
+  const uint8_t* job_id;
+  const char* client_id;
+  int outcome;
+  const char* error_code;
+  const char* error_message;
+  const char* error_path;
+  const char* result_json;
+  size_t result_json_len;
+  double wall_time_s;
+  int from_store;
+  const msb_sample_identity* related; /* may be NULL */
+} msb_result;
+
+typedef struct msb_server_info {
+  const char* version;
+  const char* engine_version;
+  const char* kinds;
+  uint32_t workers;
+  uint32_t queue_capacity;
+  uint32_t queued;
+  uint32_t running;
+  uint64_t completed;
+  uint64_t max_request_bytes;
+} msb_server_info;
+
+/* Creates the participant and endpoints. NULL on failure with the reason in `error`. The
+ * callbacks may fire before this returns. */
+msb_server* msb_server_new(const msb_server_config* config, char* error, size_t error_len);
+
+/* 0 on success, -1 when the sample could not be written. */
+int msb_server_publish_status(msb_server* server, const msb_status* status);
+int msb_server_publish_result(msb_server* server, const msb_result* result);
+int msb_server_publish_info(msb_server* server, const msb_server_info* info);
+
+/* Number of job-request readers/writers matched so far (diagnostics). */
+int msb_server_matched_clients(msb_server* server);
+
+/* Stops the callbacks, then deletes every DDS entity. */
+void msb_server_free(msb_server* server);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MODESHAPER_BUS_SERVER_BUS_H_ */

@@ -1,0 +1,301 @@
+// The server's Fast DDS endpoints behind the C ABI of server_bus.h.
+//   job_request  reader, content-filtered on target = server_id
+//   job_control  reader, content-filtered on target = server_id
+//   job_status   writer, keyed TRANSIENT_LOCAL state
+//   job_result   writer, keyed TRANSIENT_LOCAL state, related_sample_identity = the request's
+//   server_info  writer, liveliness AUTOMATIC
+#include "modeshaper/bus/server_bus.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
+
+#include "bus_common.h"
+#include "modeshaper_busPubSubTypes.h"
+
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+using modeshaper::bus::JobControl;
+using modeshaper::bus::JobRequest;
+
+namespace {
+
+msb_sample_identity PackIdentity(const rtps::SampleIdentity& id) {
+  msb_sample_identity out{};
+  std::memcpy(out.bytes, id.writer_guid().guidPrefix.value, 12);
+  std::memcpy(out.bytes + 12, id.writer_guid().entityId.value, 4);
+  const std::int32_t high = id.sequence_number().high;
+  const std::uint32_t low = id.sequence_number().low;
+  std::memcpy(out.bytes + 16, &high, 4);
+  std::memcpy(out.bytes + 20, &low, 4);
+  out.valid = 1;
+  return out;
+}
+
+rtps::SampleIdentity UnpackIdentity(const msb_sample_identity& in) {
+  rtps::SampleIdentity id;
+  std::memcpy(id.writer_guid().guidPrefix.value, in.bytes, 12);
+  std::memcpy(id.writer_guid().entityId.value, in.bytes + 12, 4);
+  std::int32_t high = 0;
+  std::uint32_t low = 0;
+  std::memcpy(&high, in.bytes + 16, 4);
+  std::memcpy(&low, in.bytes + 20, 4);
+  id.sequence_number() = rtps::SequenceNumber_t(high, low);
+  return id;
+}
+
+void CopyError(char* error, std::size_t len, const std::string& why) {
+  if (error == nullptr || len == 0) return;
+  const std::size_t n = std::min(len - 1, why.size());
+  std::memcpy(error, why.data(), n);
+  error[n] = '\0';
+}
+
+void SetId(modeshaper::bus::JobId* dst, const std::uint8_t* src) { std::memcpy(dst->data(), src, 16); }
+
+}  // namespace
+
+struct msb_server {
+  msb_server_config config{};
+  std::string server_id;
+  std::atomic<bool> stopping{false};
+  std::atomic<std::uint64_t> status_seq{0};
+  std::atomic<int> matched{0};
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Publisher* publisher = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+  fdds::DataReader* request_reader = nullptr;
+  fdds::DataReader* control_reader = nullptr;
+  fdds::DataWriter* status_writer = nullptr;
+  fdds::DataWriter* result_writer = nullptr;
+  fdds::DataWriter* info_writer = nullptr;
+  std::mutex info_mu;  // ServerInfo samples are assembled from several host threads
+
+  class RequestListener : public fdds::DataReaderListener {
+   public:
+    explicit RequestListener(msb_server* s) : s_(s) {}
+    void on_data_available(fdds::DataReader* reader) override {
+      JobRequest req;
+      fdds::SampleInfo info;
+      while (reader->take_next_sample(&req, &info) == ReturnCode::RETCODE_OK) {
+        if (!info.valid_data || s_->stopping.load()) continue;
+        msb_request r{};
+        r.job_id = req.job_id().data();
+        r.client_id = req.client_id().c_str();
+        r.target = req.target().c_str();
+        r.kind = req.kind().c_str();
+        r.job_json = req.job_json().data();
+        r.job_json_len = req.job_json().size();
+        r.deadline_s = req.deadline_s();
+        r.identity = PackIdentity(info.sample_identity);
+        s_->config.on_request(s_->config.user, &r);
+      }
+    }
+    void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& st) override {
+      s_->matched.store(st.current_count);
+    }
+
+   private:
+    msb_server* s_;
+  };
+
+  class ControlListener : public fdds::DataReaderListener {
+   public:
+    explicit ControlListener(msb_server* s) : s_(s) {}
+    void on_data_available(fdds::DataReader* reader) override {
+      JobControl c;
+      fdds::SampleInfo info;
+      while (reader->take_next_sample(&c, &info) == ReturnCode::RETCODE_OK) {
+        if (!info.valid_data || s_->stopping.load()) continue;
+        s_->config.on_control(s_->config.user, c.job_id().data(), static_cast<int>(c.action()),
+                              c.client_id().c_str());
+      }
+    }
+
+   private:
+    msb_server* s_;
+  };
+
+  RequestListener request_listener{this};
+  ControlListener control_listener{this};
+};
+
+namespace {
+
+bool ValidServerId(const std::string& id) {
+  if (id.empty() || id.size() > 64) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.';
+  });
+}
+
+fdds::Topic* MakeTopic(fdds::DomainParticipant* p, const char* name, fdds::TopicDataType* type) {
+  fdds::TypeSupport ts(type);
+  ts.register_type(p);
+  return p->create_topic(name, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+}
+
+bool Build(msb_server* s, std::string* why) {
+  const auto& cfg = s->config;
+  if (!modeshaper::bus::LoadProfiles(cfg.profiles_path ? cfg.profiles_path : "", why)) return false;
+  const int domain = modeshaper::bus::ResolveDomain(cfg.domain);
+  s->participant = modeshaper::bus::CreateParticipant(domain, "modeshaperd:" + s->server_id, why);
+  if (s->participant == nullptr) return false;
+  auto* p = s->participant;
+  fdds::Topic* request = MakeTopic(p, modeshaper::bus::kRequestTopic, new modeshaper::bus::JobRequestPubSubType());
+  fdds::Topic* control = MakeTopic(p, modeshaper::bus::kControlTopic, new modeshaper::bus::JobControlPubSubType());
+  fdds::Topic* status = MakeTopic(p, modeshaper::bus::kStatusTopic, new modeshaper::bus::JobStatusPubSubType());
+  fdds::Topic* result = MakeTopic(p, modeshaper::bus::kResultTopic, new modeshaper::bus::JobResultPubSubType());
+  fdds::Topic* info = MakeTopic(p, modeshaper::bus::kServerInfoTopic, new modeshaper::bus::ServerInfoPubSubType());
+  if (!request || !control || !status || !result || !info) {
+    *why = "cannot create the job topics";
+    return false;
+  }
+  const std::vector<std::string> params{modeshaper::bus::SqlLiteral(s->server_id)};
+  auto* request_cft = p->create_contentfilteredtopic("modeshaper/job_request/" + s->server_id, request,
+                                                     "target = %0", params);
+  auto* control_cft = p->create_contentfilteredtopic("modeshaper/job_control/" + s->server_id, control,
+                                                     "target = %0", params);
+  if (!request_cft || !control_cft) {
+    *why = "cannot create the content filters on target";
+    return false;
+  }
+  s->publisher = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  s->subscriber = p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!s->publisher || !s->subscriber) {
+    *why = "cannot create the publisher and subscriber";
+    return false;
+  }
+  using modeshaper::bus::kServerInfoWriterProfile, modeshaper::bus::kStateWriterProfile;
+  s->status_writer = s->publisher->create_datawriter_with_profile(status, kStateWriterProfile);
+  s->result_writer = s->publisher->create_datawriter_with_profile(result, kStateWriterProfile);
+  s->info_writer = s->publisher->create_datawriter_with_profile(info, kServerInfoWriterProfile);
+  if (!s->status_writer || !s->result_writer || !s->info_writer) {
+    *why = "cannot create the status, result and server-info writers (check the profiles)";
+    return false;
+  }
+  s->request_reader = s->subscriber->create_datareader_with_profile(
+      request_cft, modeshaper::bus::kRequestReaderProfile, &s->request_listener);
+  s->control_reader = s->subscriber->create_datareader_with_profile(
+      control_cft, modeshaper::bus::kRequestReaderProfile, &s->control_listener);
+  if (!s->request_reader || !s->control_reader) {
+    *why = "cannot create the request and control readers (check the profiles)";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+extern "C" {
+
+msb_server* msb_server_new(const msb_server_config* config, char* error, std::size_t error_len) {
+  if (config == nullptr || config->server_id == nullptr || config->on_request == nullptr ||
+      config->on_control == nullptr) {
+    CopyError(error, error_len, "server_id, on_request and on_control are required");
+    return nullptr;
+  }
+  auto s = std::make_unique<msb_server>();
+  s->config = *config;
+  s->server_id = config->server_id;
+  if (!ValidServerId(s->server_id)) {
+    CopyError(error, error_len, "server_id '" + s->server_id + "': 1-64 characters of [A-Za-z0-9._-]");
+    return nullptr;
+  }
+  std::string why;
+  try {
+    if (!Build(s.get(), &why)) {
+      s->stopping = true;
+      modeshaper::bus::DeleteParticipant(s->participant);
+      CopyError(error, error_len, why);
+      return nullptr;
+    }
+  } catch (const std::exception& e) {
+    CopyError(error, error_len, std::string("Fast DDS: ") + e.what());
+    return nullptr;
+  }
+  s->config.server_id = nullptr;  // owned copy lives in server_id
+  return s.release();
+}
+
+int msb_server_publish_status(msb_server* s, const msb_status* st) {
+  modeshaper::bus::JobStatus m;
+  SetId(&m.job_id(), st->job_id);
+  m.server_id(s->server_id);
+  m.client_id(st->client_id ? st->client_id : "");
+  m.state(static_cast<modeshaper::bus::JobState>(st->state));
+  m.progress(st->progress);
+  m.stage(st->stage ? st->stage : "");
+  m.message(st->message ? st->message : "");
+  m.seq(++s->status_seq);
+  return s->status_writer->write(&m) ? 0 : -1;
+}
+
+int msb_server_publish_result(msb_server* s, const msb_result* r) {
+  modeshaper::bus::JobResult m;
+  SetId(&m.job_id(), r->job_id);
+  m.server_id(s->server_id);
+  m.client_id(r->client_id ? r->client_id : "");
+  m.outcome(static_cast<modeshaper::bus::Outcome>(r->outcome));
+  m.error_code(r->error_code ? r->error_code : "");
+  m.error_message(r->error_message ? r->error_message : "");
+  m.error_path(r->error_path ? r->error_path : "");
+  if (r->result_json != nullptr) m.result_json(std::string(r->result_json, r->result_json_len));
+  m.wall_time_s(r->wall_time_s);
+  m.from_store(r->from_store != 0);
+  // A fresh WriteParams per write: write() fills in the sample's own identity.
+  rtps::WriteParams params;
+  if (r->related != nullptr && r->related->valid) params.related_sample_identity(UnpackIdentity(*r->related));
+  return s->result_writer->write(&m, params) ? 0 : -1;
+}
+
+int msb_server_publish_info(msb_server* s, const msb_server_info* in) {
+  std::lock_guard<std::mutex> lock(s->info_mu);
+  modeshaper::bus::ServerInfo m;
+  m.server_id(s->server_id);
+  m.version(in->version ? in->version : "");
+  m.engine_version(in->engine_version ? in->engine_version : "");
+  m.kinds(in->kinds ? in->kinds : "");
+  m.workers(in->workers);
+  m.queue_capacity(in->queue_capacity);
+  m.queued(in->queued);
+  m.running(in->running);
+  m.completed(in->completed);
+  m.max_request_bytes(in->max_request_bytes);
+  return s->info_writer->write(&m) ? 0 : -1;
+}
+
+int msb_server_matched_clients(msb_server* s) { return s->matched.load(); }
+
+void msb_server_free(msb_server* s) {
+  if (s == nullptr) return;
+  s->stopping = true;
+  // Detach the listeners first so that no callback runs into a host that is going away.
+  if (s->request_reader) s->request_reader->set_listener(nullptr);
+  if (s->control_reader) s->control_reader->set_listener(nullptr);
+  if (s->info_writer) {
+    modeshaper::bus::ServerInfo key;
+    key.server_id(s->server_id);
+    s->info_writer->dispose(&key, fdds::HANDLE_NIL);
+  }
+  modeshaper::bus::DeleteParticipant(s->participant);
+  delete s;
+}
+
+}  // extern "C"

@@ -1,0 +1,211 @@
+//! What a job is to the server: its id, the checks a request passes before admission, and the
+//! hash that tells a resubmission from a conflicting reuse of an id.
+use std::collections::HashSet;
+use std::fmt;
+
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+
+use crate::bus::{Reply, Request};
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct JobId(pub [u8; 16]);
+
+impl fmt::Display for JobId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for b in self.0 {
+            write!(f, "{b:02x}")?;
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Debug for JobId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(self, f)
+    }
+}
+
+/// A request that passed admission's checks.
+pub struct Checked {
+    pub job_json: String,
+    pub kind: String,
+    pub spec_hash: String,
+}
+
+/// SHA-256 of the job's canonical text (keys sorted, no whitespace): kind, spec and options
+/// all decide the result, so all of them are part of the identity of the job.
+pub fn spec_hash(job: &Value) -> String {
+    // serde_json's map is ordered by key, so to_string is canonical.
+    let digest = Sha256::digest(job.to_string().as_bytes());
+    let mut s = String::with_capacity(71);
+    s.push_str("sha256:");
+    for b in digest {
+        s.push_str(&format!("{b:02x}"));
+    }
+    s
+}
+
+/// The cheap checks admission runs on every request, in the order a client would fix them.
+/// Field paths name the request (`/job_json`, `/deadline_s`, `/target`) or point into the job.
+pub fn check(req: &Request, server_id: &str, max_bytes: usize, kinds: &HashSet<String>) -> Result<Checked, Reply> {
+    if req.target != server_id {
+        return Err(Reply::rejected("unknown_target", "/target", format!("target = '{}': this is server '{server_id}'", req.target)));
+    }
+    if req.job_json.len() > max_bytes {
+        return Err(Reply::rejected(
+            "too_large",
+            "/job_json",
+            format!("job_json has {} bytes: must be <= {max_bytes}", req.job_json.len()),
+        ));
+    }
+    if !req.deadline_s.is_finite() || req.deadline_s < 0.0 {
+        return Err(Reply::rejected("invalid_spec", "/deadline_s", format!("deadline_s = {}: must be >= 0 (0 = server limit)", req.deadline_s)));
+    }
+    let text = std::str::from_utf8(&req.job_json)
+        .map_err(|e| Reply::rejected("invalid_json", "/job_json", format!("job_json is not UTF-8: {e}")))?;
+    let job: Value = serde_json::from_str(text)
+        .map_err(|e| Reply::rejected("invalid_json", "/job_json", format!("job_json is not valid JSON: {e}")))?;
+    let Some(obj) = job.as_object() else {
+        return Err(Reply::rejected("invalid_spec", "", "the job must be a JSON object {\"kind\", \"spec\", \"options\"}".into()));
+    };
+    let kind = match obj.get("kind") {
+        Some(Value::String(k)) => k.clone(),
+        Some(_) => return Err(Reply::rejected("invalid_spec", "/kind", "kind: must be a string".into())),
+        None => return Err(Reply::rejected("invalid_spec", "/kind", "kind: required".into())),
+    };
+    if !kinds.contains(&kind) {
+        let mut known: Vec<&str> = kinds.iter().map(String::as_str).collect();
+        known.sort_unstable();
+        return Err(Reply::rejected("unknown_kind", "/kind", format!("kind = '{kind}': this server runs {}", known.join(", "))));
+    }
+    if !req.kind.is_empty() && req.kind != kind {
+        return Err(Reply::rejected("invalid_spec", "/kind", format!("kind = '{kind}' but the request says '{}'", req.kind)));
+    }
+    Ok(Checked { spec_hash: spec_hash(&job), job_json: text.to_string(), kind })
+}
+
+/// Maps the engine's result document to a reply. The engine reports every failure as
+/// `{"status": "error", "error": {"code", "message", "path"}}`.
+pub fn reply_from_engine(result_json: String, timed_out: bool, wall_time_s: f64) -> Reply {
+    let parsed: Option<Value> = serde_json::from_str(&result_json).ok();
+    let status = parsed.as_ref().and_then(|v| v.get("status")).and_then(Value::as_str).unwrap_or("error");
+    if status != "error" {
+        return Reply {
+            state: crate::bus::State::Succeeded,
+            error_code: String::new(),
+            error_message: String::new(),
+            error_path: String::new(),
+            result_json,
+            wall_time_s,
+        };
+    }
+    let err = parsed.as_ref().and_then(|v| v.get("error"));
+    let field = |k: &str| err.and_then(|e| e.get(k)).and_then(Value::as_str).unwrap_or("").to_string();
+    let mut code = field("code");
+    if code.is_empty() {
+        code = "internal".into();
+    }
+    let mut message = field("message");
+    let state = match code.as_str() {
+        "cancelled" if timed_out => {
+            code = "timed_out".into();
+            message = "the job's time limit passed".into();
+            crate::bus::State::TimedOut
+        }
+        "cancelled" => crate::bus::State::Cancelled,
+        "timed_out" => crate::bus::State::TimedOut,
+        _ => crate::bus::State::Failed,
+    };
+    Reply { state, error_code: code, error_message: message, error_path: field("path"), result_json, wall_time_s }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::SampleIdentity;
+
+    fn request(json: &str) -> Request {
+        Request {
+            job_id: JobId([7; 16]),
+            client_id: "c".into(),
+            target: "s1".into(),
+            kind: String::new(),
+            job_json: json.as_bytes().to_vec(),
+            deadline_s: 0.0,
+            identity: SampleIdentity::NONE,
+        }
+    }
+
+    fn kinds() -> HashSet<String> {
+        ["specify".to_string(), "simulate".to_string()].into_iter().collect()
+    }
+
+    fn rejected(req: &Request) -> Reply {
+        match check(req, "s1", 1000, &kinds()) {
+            Err(r) => r,
+            Ok(_) => panic!("request was admitted"),
+        }
+    }
+
+    #[test]
+    fn hash_ignores_key_order_and_whitespace() {
+        let a: Value = serde_json::from_str(r#"{"kind":"specify","spec":{"a":1,"b":[1,2]}}"#).unwrap();
+        let b: Value = serde_json::from_str(r#"{ "spec": {"b": [1, 2], "a": 1}, "kind": "specify" }"#).unwrap();
+        assert_eq!(spec_hash(&a), spec_hash(&b));
+        let c: Value = serde_json::from_str(r#"{"kind":"specify","spec":{"a":2,"b":[1,2]}}"#).unwrap();
+        assert_ne!(spec_hash(&a), spec_hash(&c));
+    }
+
+    #[test]
+    fn each_invalid_request_gets_its_own_code_and_field() {
+        let r = rejected(&request("{not json"));
+        assert_eq!((r.error_code.as_str(), r.error_path.as_str()), ("invalid_json", "/job_json"));
+        let r = rejected(&request(r#"{"kind":"nope","spec":{}}"#));
+        assert_eq!((r.error_code.as_str(), r.error_path.as_str()), ("unknown_kind", "/kind"));
+        assert!(r.error_message.contains("simulate, specify"), "{}", r.error_message);
+        let r = rejected(&request(r#"[1,2]"#));
+        assert_eq!(r.error_code, "invalid_spec");
+        let r = rejected(&request(r#"{"spec":{}}"#));
+        assert_eq!((r.error_code.as_str(), r.error_path.as_str()), ("invalid_spec", "/kind"));
+        let r = rejected(&request(&format!(r#"{{"kind":"specify","pad":"{}"}}"#, "x".repeat(2000))));
+        assert_eq!((r.error_code.as_str(), r.error_path.as_str()), ("too_large", "/job_json"));
+        let mut q = request(r#"{"kind":"specify","spec":{}}"#);
+        q.target = "other".into();
+        assert_eq!(rejected(&q).error_code, "unknown_target");
+        let mut q = request(r#"{"kind":"specify","spec":{}}"#);
+        q.deadline_s = -1.0;
+        assert_eq!(rejected(&q).error_path, "/deadline_s");
+        let mut q = request(r#"{"kind":"specify","spec":{}}"#);
+        q.kind = "simulate".into();
+        assert_eq!(rejected(&q).error_path, "/kind");
+        let mut q = request("{}");
+        q.job_json = vec![0xff, 0xfe];
+        assert_eq!(rejected(&q).error_code, "invalid_json");
+    }
+
+    #[test]
+    fn a_well_formed_request_is_admitted_with_its_kind() {
+        let c = check(&request(r#"{"kind":"simulate","spec":{}}"#), "s1", 1000, &kinds()).ok().unwrap();
+        assert_eq!(c.kind, "simulate");
+        assert!(c.spec_hash.starts_with("sha256:"));
+    }
+
+    #[test]
+    fn engine_errors_map_to_states() {
+        let r = reply_from_engine(r#"{"status":"ok","result":{}}"#.into(), false, 0.1);
+        assert!(r.ok());
+        let r = reply_from_engine(
+            r#"{"status":"error","error":{"code":"invalid_spec","message":"m","path":"/spec/x"}}"#.into(),
+            false,
+            0.1,
+        );
+        assert_eq!((r.state, r.error_code.as_str(), r.error_path.as_str()), (crate::bus::State::Failed, "invalid_spec", "/spec/x"));
+        let r = reply_from_engine(r#"{"status":"error","error":{"code":"cancelled","message":"m","path":""}}"#.into(), true, 0.1);
+        assert_eq!((r.state, r.error_code.as_str()), (crate::bus::State::TimedOut, "timed_out"));
+        let r = reply_from_engine(r#"{"status":"error","error":{"code":"cancelled","message":"m","path":""}}"#.into(), false, 0.1);
+        assert_eq!(r.state, crate::bus::State::Cancelled);
+        let r = reply_from_engine("garbage".into(), false, 0.1);
+        assert_eq!((r.state, r.error_code.as_str()), (crate::bus::State::Failed, "internal"));
+    }
+}

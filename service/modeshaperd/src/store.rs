@@ -1,0 +1,333 @@
+//! The job store: SQLite (WAL), one row per job id with its spec hash, state and result.
+//!
+//! One thread owns the connection. Operations queue up and are applied in batches, one
+//! transaction per batch, so that thousands of small jobs a second cost a few commits, not
+//! thousands. A reply is sent only after its batch committed: whatever a client was told
+//! survives a kill -9 of the server (WAL with synchronous=NORMAL loses nothing when the
+//! process dies; only an operating-system crash can cost the last commits, see docs/service.md).
+use std::path::Path;
+use std::sync::mpsc;
+use std::thread;
+
+use rusqlite::{params, Connection, OptionalExtension};
+use tokio::sync::oneshot;
+
+use crate::bus::{Reply, State};
+use crate::job::JobId;
+
+const SCHEMA: &str = "
+CREATE TABLE IF NOT EXISTS jobs (
+  job_id        BLOB PRIMARY KEY,
+  spec_hash     TEXT NOT NULL,
+  client_id     TEXT NOT NULL,
+  kind          TEXT NOT NULL,
+  state         TEXT NOT NULL,
+  job_json      TEXT NOT NULL,
+  deadline_s    REAL NOT NULL,
+  submitted_at  REAL NOT NULL,
+  finished_at   REAL,
+  error_code    TEXT,
+  error_message TEXT,
+  error_path    TEXT,
+  result_json   TEXT,
+  wall_time_s   REAL
+) WITHOUT ROWID;
+CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, submitted_at);
+";
+
+/// Most operations a batch applies in one transaction.
+const MAX_BATCH: usize = 512;
+
+/// A job as the store keeps it.
+#[derive(Clone, Debug)]
+pub struct StoredJob {
+    pub job_id: JobId,
+    pub spec_hash: String,
+    pub client_id: String,
+    pub kind: String,
+    pub state: State,
+    pub job_json: String,
+    pub deadline_s: f64,
+    pub reply: Option<Reply>,
+}
+
+pub struct NewJob {
+    pub job_id: JobId,
+    pub spec_hash: String,
+    pub client_id: String,
+    pub kind: String,
+    pub job_json: String,
+    pub deadline_s: f64,
+}
+
+pub enum Admission {
+    /// A new row, state queued.
+    Inserted,
+    /// Nothing was written: the id was free but `insert` was false (the queue was full).
+    NotInserted,
+    /// The id is taken; the caller compares hashes.
+    Existing(StoredJob),
+}
+
+/// What a restarted server picks up.
+pub struct Recovery {
+    /// Queued or running when the last server stopped, oldest first: run them again.
+    pub unfinished: Vec<StoredJob>,
+    /// The most recent finished jobs: publish their results again.
+    pub finished: Vec<StoredJob>,
+}
+
+enum Op {
+    Admit { job: NewJob, insert: bool, done: oneshot::Sender<Result<Admission, String>> },
+    SetState { id: JobId, state: State },
+    Finish { id: JobId, reply: Reply, done: oneshot::Sender<Result<(), String>> },
+    Get { id: JobId, done: oneshot::Sender<Result<Option<StoredJob>, String>> },
+}
+
+#[derive(Clone)]
+pub struct Store {
+    ops: mpsc::Sender<Op>,
+}
+
+fn now() -> f64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0)
+}
+
+fn row_to_job(row: &rusqlite::Row) -> rusqlite::Result<StoredJob> {
+    let id: Vec<u8> = row.get(0)?;
+    let mut job_id = [0u8; 16];
+    if id.len() == 16 {
+        job_id.copy_from_slice(&id);
+    }
+    let state_name: String = row.get(4)?;
+    let state = State::from_name(&state_name).unwrap_or(State::Queued);
+    let reply = if state.is_final() {
+        Some(Reply {
+            state,
+            error_code: row.get::<_, Option<String>>(8)?.unwrap_or_default(),
+            error_message: row.get::<_, Option<String>>(9)?.unwrap_or_default(),
+            error_path: row.get::<_, Option<String>>(10)?.unwrap_or_default(),
+            result_json: row.get::<_, Option<String>>(11)?.unwrap_or_default(),
+            wall_time_s: row.get::<_, Option<f64>>(12)?.unwrap_or(0.0),
+        })
+    } else {
+        None
+    };
+    Ok(StoredJob {
+        job_id: JobId(job_id),
+        spec_hash: row.get(1)?,
+        client_id: row.get(2)?,
+        kind: row.get(3)?,
+        state,
+        job_json: row.get(5)?,
+        deadline_s: row.get(6)?,
+        reply,
+    })
+}
+
+const SELECT: &str = "SELECT job_id, spec_hash, client_id, kind, state, job_json, deadline_s, submitted_at, \
+                      error_code, error_message, error_path, result_json, wall_time_s FROM jobs";
+
+fn get(conn: &Connection, id: &JobId) -> rusqlite::Result<Option<StoredJob>> {
+    conn.prepare_cached(&format!("{SELECT} WHERE job_id = ?1"))?.query_row(params![&id.0[..]], row_to_job).optional()
+}
+
+fn apply(conn: &Connection, op: &Op) -> rusqlite::Result<()> {
+    match op {
+        Op::Admit { .. } | Op::Get { .. } => Ok(()), // answered in answer(), inside the same transaction
+        Op::SetState { id, state } => {
+            conn.prepare_cached("UPDATE jobs SET state = ?2 WHERE job_id = ?1 AND state IN ('queued', 'running')")?
+                .execute(params![&id.0[..], state.name()])?;
+            Ok(())
+        }
+        Op::Finish { id, reply, .. } => {
+            conn.prepare_cached(
+                "UPDATE jobs SET state = ?2, finished_at = ?3, error_code = ?4, error_message = ?5, error_path = ?6, \
+                 result_json = ?7, wall_time_s = ?8 WHERE job_id = ?1",
+            )?
+            .execute(params![
+                &id.0[..],
+                reply.state.name(),
+                now(),
+                reply.error_code,
+                reply.error_message,
+                reply.error_path,
+                reply.result_json,
+                reply.wall_time_s
+            ])?;
+            Ok(())
+        }
+    }
+}
+
+fn admit(conn: &Connection, job: &NewJob, insert: bool) -> rusqlite::Result<Admission> {
+    if let Some(existing) = get(conn, &job.job_id)? {
+        return Ok(Admission::Existing(existing));
+    }
+    if !insert {
+        return Ok(Admission::NotInserted);
+    }
+    conn.prepare_cached(
+        "INSERT INTO jobs (job_id, spec_hash, client_id, kind, state, job_json, deadline_s, submitted_at) \
+         VALUES (?1, ?2, ?3, ?4, 'queued', ?5, ?6, ?7)",
+    )?
+    .execute(params![&job.job_id.0[..], job.spec_hash, job.client_id, job.kind, job.job_json, job.deadline_s, now()])?;
+    Ok(Admission::Inserted)
+}
+
+fn run(conn: Connection, ops: mpsc::Receiver<Op>) {
+    while let Ok(first) = ops.recv() {
+        let mut batch = vec![first];
+        while batch.len() < MAX_BATCH {
+            match ops.try_recv() {
+                Ok(op) => batch.push(op),
+                Err(_) => break,
+            }
+        }
+        // Admissions are answered inside the transaction (they read what earlier operations of
+        // the batch wrote), but the answers leave only after the commit.
+        let mut answers: Vec<Box<dyn FnOnce(Result<(), String>)>> = Vec::new();
+        let outcome = (|| -> rusqlite::Result<()> {
+            let tx = conn.unchecked_transaction()?;
+            for op in batch {
+                apply(&tx, &op)?;
+                match op {
+                    Op::Admit { job, insert, done } => {
+                        let a = admit(&tx, &job, insert).map_err(|e| e.to_string());
+                        answers.push(Box::new(move |c: Result<(), String>| {
+                            let _ = done.send(c.and(a));
+                        }));
+                    }
+                    Op::Get { id, done } => {
+                        let g = get(&tx, &id).map_err(|e| e.to_string());
+                        answers.push(Box::new(move |c: Result<(), String>| {
+                            let _ = done.send(c.and(g));
+                        }));
+                    }
+                    Op::Finish { done, .. } => answers.push(Box::new(move |c| {
+                        let _ = done.send(c);
+                    })),
+                    Op::SetState { .. } => {}
+                }
+            }
+            tx.commit()
+        })();
+        let committed = outcome.map_err(|e| format!("job store: {e}"));
+        if let Err(e) = &committed {
+            tracing::error!(error = %e, "job store transaction failed");
+        }
+        for answer in answers {
+            answer(committed.clone());
+        }
+    }
+}
+
+impl Store {
+    /// Opens (creating if needed) the store and reads what a restarted server must pick up.
+    pub fn open(path: &Path, republish_limit: usize) -> Result<(Store, Recovery), String> {
+        let err = |e: rusqlite::Error| format!("job store {}: {e}", path.display());
+        let conn = Connection::open(path).map_err(err)?;
+        conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
+        conn.pragma_update(None, "synchronous", "NORMAL").map_err(err)?;
+        conn.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
+        conn.execute_batch(SCHEMA).map_err(err)?;
+        let unfinished = conn
+            .prepare(&format!("{SELECT} WHERE state IN ('queued', 'running') ORDER BY submitted_at"))
+            .and_then(|mut s| s.query_map([], row_to_job)?.collect::<rusqlite::Result<Vec<_>>>())
+            .map_err(err)?;
+        let finished = conn
+            .prepare(&format!("{SELECT} WHERE state NOT IN ('queued', 'running') ORDER BY finished_at DESC LIMIT ?1"))
+            .and_then(|mut s| s.query_map([republish_limit as i64], row_to_job)?.collect::<rusqlite::Result<Vec<_>>>())
+            .map_err(err)?;
+        let (tx, rx) = mpsc::channel();
+        thread::Builder::new().name("job-store".into()).spawn(move || run(conn, rx)).map_err(|e| e.to_string())?;
+        Ok((Store { ops: tx }, Recovery { unfinished, finished }))
+    }
+
+    pub async fn admit(&self, job: NewJob, insert: bool) -> Result<Admission, String> {
+        let (done, rx) = oneshot::channel();
+        self.ops.send(Op::Admit { job, insert, done }).map_err(|_| "job store stopped".to_string())?;
+        rx.await.map_err(|_| "job store stopped".to_string())?
+    }
+
+    /// Records a state change; ordered with every other operation, not waited for.
+    pub fn set_state(&self, id: JobId, state: State) {
+        let _ = self.ops.send(Op::SetState { id, state });
+    }
+
+    /// Records the final reply; returns once it is committed.
+    pub fn finish_blocking(&self, id: JobId, reply: Reply) -> Result<(), String> {
+        let (done, rx) = oneshot::channel();
+        self.ops.send(Op::Finish { id, reply, done }).map_err(|_| "job store stopped".to_string())?;
+        rx.blocking_recv().map_err(|_| "job store stopped".to_string())?
+    }
+
+    pub async fn get(&self, id: JobId) -> Result<Option<StoredJob>, String> {
+        let (done, rx) = oneshot::channel();
+        self.ops.send(Op::Get { id, done }).map_err(|_| "job store stopped".to_string())?;
+        rx.await.map_err(|_| "job store stopped".to_string())?
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn new_job(id: u8, hash: &str) -> NewJob {
+        NewJob {
+            job_id: JobId([id; 16]),
+            spec_hash: hash.into(),
+            client_id: "c".into(),
+            kind: "specify".into(),
+            job_json: "{}".into(),
+            deadline_s: 0.0,
+        }
+    }
+
+    fn reply() -> Reply {
+        Reply {
+            state: State::Succeeded,
+            error_code: String::new(),
+            error_message: String::new(),
+            error_path: String::new(),
+            result_json: r#"{"status":"ok"}"#.into(),
+            wall_time_s: 0.5,
+        }
+    }
+
+    #[tokio::test]
+    async fn admission_inserts_once_then_reports_the_existing_job() {
+        let dir = tempfile::tempdir().unwrap();
+        let (store, rec) = Store::open(&dir.path().join("s.db"), 10).unwrap();
+        assert!(rec.unfinished.is_empty() && rec.finished.is_empty());
+        assert!(matches!(store.admit(new_job(1, "h1"), true).await.unwrap(), Admission::Inserted));
+        match store.admit(new_job(1, "h2"), true).await.unwrap() {
+            Admission::Existing(j) => assert_eq!((j.spec_hash.as_str(), j.state), ("h1", State::Queued)),
+            _ => panic!("expected the existing job"),
+        }
+        assert!(matches!(store.admit(new_job(2, "h"), false).await.unwrap(), Admission::NotInserted));
+        assert!(store.get(JobId([2; 16])).await.unwrap().is_none());
+    }
+
+    #[tokio::test]
+    async fn a_reopened_store_requeues_unfinished_and_keeps_finished_results() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.db");
+        {
+            let (store, _) = Store::open(&path, 10).unwrap();
+            store.admit(new_job(1, "h1"), true).await.unwrap();
+            store.admit(new_job(2, "h2"), true).await.unwrap();
+            store.admit(new_job(3, "h3"), true).await.unwrap();
+            store.set_state(JobId([2; 16]), State::Running);
+            let s = store.clone();
+            tokio::task::spawn_blocking(move || s.finish_blocking(JobId([1; 16]), reply())).await.unwrap().unwrap();
+        }
+        let (store, rec) = Store::open(&path, 10).unwrap();
+        let ids: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
+        assert_eq!(ids, vec![2, 3]);
+        assert_eq!(rec.finished.len(), 1);
+        assert_eq!(rec.finished[0].reply.as_ref().unwrap(), &reply());
+        let j = store.get(JobId([1; 16])).await.unwrap().unwrap();
+        assert_eq!(j.state, State::Succeeded);
+    }
+}
