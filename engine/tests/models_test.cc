@@ -32,7 +32,7 @@ void ExpectDerivativesMatchFiniteDifferences(const Json& spec) {
     const Eigen::MatrixXd jac = Eigen::MatrixXd(d.jacobian);
     const int n = m.states();
     for (int k = 0; k < m.parameter_count(); ++k) {
-      const double h = 1e-6 * std::max(1e-3, std::abs(p(k)));
+      const double h = 1e-4 * std::max(1e-3, std::abs(p(k)));
       Eigen::VectorXd pp = p, pm = p;
       pp(k) += h;
       pm(k) -= h;

@@ -125,25 +125,28 @@ int MaxHarmonics(const Trajectory& tr) {
   return k < 2 ? 0 : static_cast<int>((k - 1) / 2);
 }
 
-Eigen::VectorXcd FourierCoefficients(const Trajectory& tr, double period, int harmonics) {
-  Eigen::VectorXcd c(harmonics);
+namespace {
+
+// c_n for n = first..last (n = 0 is the mean of the periodic part without the offset).
+Eigen::VectorXcd Coefficients(const Trajectory& tr, double period, int first, int last) {
+  Eigen::VectorXcd c(last - first + 1);
   if (tr.waveform) {
     const double lag = tr.waveform->phase / kTwoPi * period;
-    for (int n = 1; n <= harmonics; ++n) {
+    for (int n = first; n <= last; ++n) {
       const double k = n * kTwoPi / period;
-      c(n - 1) = std::exp(-kJ * k * lag) * UndelayedCoefficient(*tr.waveform, period, n);
+      c(n - first) = std::exp(-kJ * k * lag) * UndelayedCoefficient(*tr.waveform, period, n);
     }
     return c;
   }
   std::vector<double> ts, fs;
   PeriodSamples(tr, period, &ts, &fs);
   const std::size_t m = fs.size();
-  for (int n = 1; n <= harmonics; ++n) {
+  for (int n = first; n <= last; ++n) {
     const double k = n * kTwoPi / period;
     cd sum = 0.0;
     if (Even(tr)) {
       for (std::size_t i = 0; i < m; ++i) sum += fs[i] * std::exp(-kJ * k * ts[i]);
-      c(n - 1) = sum / double(m);
+      c(n - first) = sum / double(m);
       continue;
     }
     // Exact integral of the periodic piecewise-linear interpolant, segment by segment.
@@ -155,9 +158,37 @@ Eigen::VectorXcd FourierCoefficients(const Trajectory& tr, double period, int ha
       const double slope = (f1 - f0) / (t1 - t0);
       sum += (f0 - slope * t0) * ExpIntegral(k, t0, t1) + slope * RampIntegral(k, t0, t1);
     }
-    c(n - 1) = sum / period;
+    c(n - first) = sum / period;
   }
   return c;
+}
+
+}  // namespace
+
+Eigen::VectorXcd FourierCoefficients(const Trajectory& tr, double period, int harmonics) {
+  return Coefficients(tr, period, 1, harmonics);
+}
+
+double Mean(const Trajectory& tr, double period) {
+  const double offset = tr.waveform ? tr.waveform->offset : 0.0;
+  return Coefficients(tr, period, 0, 0)(0).real() + offset;
+}
+
+void DesiredSamples(const Trajectory& tr, double period, int count, Eigen::VectorXd* times,
+                    Eigen::VectorXd* values) {
+  if (tr.waveform) {
+    times->resize(count);
+    values->resize(count);
+    for (int k = 0; k < count; ++k) {
+      (*times)(k) = period * k / count;
+      (*values)(k) = Evaluate(*tr.waveform, (*times)(k), period);
+    }
+    return;
+  }
+  std::vector<double> ts, fs;
+  PeriodSamples(tr, period, &ts, &fs);
+  *times = Eigen::Map<Eigen::VectorXd>(ts.data(), static_cast<Eigen::Index>(ts.size()));
+  *values = Eigen::Map<Eigen::VectorXd>(fs.data(), static_cast<Eigen::Index>(fs.size()));
 }
 
 Eigen::VectorXcd HarmonicEigenvalues(double period, double zeta, int harmonics) {

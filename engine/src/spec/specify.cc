@@ -102,12 +102,12 @@ Eigen::MatrixXcd CompleteEigenvectors(const SpecifyProblem& p, const Eigen::Matr
 }
 
 void CheckConditioning(const SpecifyProblem& p, const Eigen::MatrixXcd& xt, double* condition) {
-  Eigen::JacobiSVD<Eigen::MatrixXcd> svd(xt, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const auto& s = svd.singularValues();
-  const double smax = s(0);
+  // Singular values only; the vectors are computed just to explain a failure.
+  const Eigen::VectorXd s = Eigen::BDCSVD<Eigen::MatrixXcd>(xt).singularValues();
   const double smin = s(s.size() - 1);
-  *condition = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
+  *condition = smin > 0 ? s(0) / smin : std::numeric_limits<double>::infinity();
   if (*condition <= p.condition_limit) return;
+  Eigen::BDCSVD<Eigen::MatrixXcd> svd(xt, Eigen::ComputeFullU | Eigen::ComputeFullV);
   // Name the dependent trajectories (square case: left null vector) and harmonics (right).
   std::ostringstream who;
   const int harmonics = static_cast<int>(xt.cols() / 2);
@@ -135,17 +135,16 @@ void CheckConditioning(const SpecifyProblem& p, const Eigen::MatrixXcd& xt, doub
                      Fmt(*condition) + " > " + Fmt(p.condition_limit) + "); " + who.str());
 }
 
-// Phasor response per state over one period sampled at kFidelitySamples points.
+// Periodic signals from phasors (one column per harmonic), over one period at
+// kFidelitySamples points: Re(P E) with E(n, k) = e^{j (n+1) theta_k}.
 Eigen::MatrixXd PeriodicSignal(const Eigen::MatrixXcd& phasors_by_harmonic) {
   const Eigen::Index h = phasors_by_harmonic.cols();
-  Eigen::MatrixXd out(phasors_by_harmonic.rows(), kFidelitySamples);
+  Eigen::MatrixXcd e(h, kFidelitySamples);
   for (int k = 0; k < kFidelitySamples; ++k) {
     const double theta = 2.0 * std::numbers::pi * k / kFidelitySamples;
-    Eigen::VectorXcd e(h);
-    for (Eigen::Index n = 0; n < h; ++n) e(n) = std::exp(kJ * (double(n + 1) * theta));
-    out.col(k) = (phasors_by_harmonic * e).real();
+    for (Eigen::Index n = 0; n < h; ++n) e(n, k) = std::exp(kJ * (double(n + 1) * theta));
   }
-  return out;
+  return (phasors_by_harmonic * e).real();
 }
 
 Eigen::VectorXd RowCorrelations(const Eigen::MatrixXd& s, const Eigen::MatrixXd& m) {
@@ -155,12 +154,28 @@ Eigen::VectorXd RowCorrelations(const Eigen::MatrixXd& s, const Eigen::MatrixXd&
   return out;
 }
 
-ForcingSolution Fidelity(ForcingSolution f, const std::vector<Eigen::MatrixXcd>& response,
-                         const Eigen::MatrixXcd& target) {
+// The modal transfer of harmonic n (eq. 107, 50): G(jnw) = (jnw I - Lambda~)^-1 B', applied
+// to inputs without forming X~ G: the state phasor of U is X~ (d_n .* (B' U)).
+struct ModalTransfer {
+  const Eigen::MatrixXcd& xt;
+  const Eigen::MatrixXcd& bprime;  // eq. 105: B' = X~^-1 B
+  const Eigen::VectorXcd& lt;
+  double omega;
+
+  Eigen::VectorXcd Resolvent(int n) const {  // d_n = 1 / (j n w - lambda_k)
+    const cd s = kJ * (double(n + 1) * omega);
+    return (s * Eigen::VectorXcd::Ones(lt.size()) - lt).cwiseInverse();
+  }
+  Eigen::VectorXcd StatePhasor(int n, const Eigen::VectorXcd& u) const {
+    return xt * Resolvent(n).cwiseProduct(bprime * u);
+  }
+};
+
+ForcingSolution Fidelity(ForcingSolution f, const ModalTransfer& g, const Eigen::MatrixXcd& target) {
   Eigen::MatrixXcd achieved(target.rows(), target.cols());
   f.residual.resize(target.cols());
   for (Eigen::Index n = 0; n < target.cols(); ++n) {
-    achieved.col(n) = response[static_cast<std::size_t>(n)] * f.phasors.col(n);
+    achieved.col(n) = g.StatePhasor(static_cast<int>(n), f.phasors.col(n));
     const double norm = target.col(n).norm();
     f.residual(n) = norm > 0 ? (achieved.col(n) - target.col(n)).norm() / norm : 0.0;
   }
@@ -168,47 +183,60 @@ ForcingSolution Fidelity(ForcingSolution f, const std::vector<Eigen::MatrixXcd>&
   return f;
 }
 
-void Forcing(SpecifyResult* r, const Eigen::MatrixXcd& xt,
-             const Eigen::VectorXcd& lt) {
-  const Eigen::MatrixXd& b = r->input_matrix;
-  const Eigen::Index m = b.cols();
+// eq. 52: min || X~ G(jnw) U_n - F_n || per harmonic, F_n = 2 X_n = 2 X~ e_n. When B has full
+// row rank an exact solution exists for every harmonic, G U = 2 e_n in modal coordinates:
+// U_n = B'^+ (2 e_n / d_n), with one factorisation of B'. Otherwise (fewer inputs than
+// states) each harmonic is an N x m least-squares problem in the state norm.
+Eigen::MatrixXcd ExactForcing(const ModalTransfer& g, const Eigen::MatrixXcd& target, int harmonics) {
+  const Eigen::Index n = g.xt.rows();
+  const Eigen::Index m = g.bprime.cols();
+  Eigen::MatrixXcd u(m, harmonics);
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXcd> cod(g.bprime);
+  if (cod.rank() == n) {
+    for (int k = 0; k < harmonics; ++k) {
+      Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
+      rhs(k) = 2.0 / g.Resolvent(k)(k);
+      u.col(k) = cod.solve(rhs);
+    }
+    return u;
+  }
+  for (int k = 0; k < harmonics; ++k) {
+    const Eigen::MatrixXcd response = g.xt * (g.Resolvent(k).asDiagonal() * g.bprime);  // X~ G(jnw)
+    u.col(k) = response.completeOrthogonalDecomposition().solve(target.col(k));
+  }
+  return u;
+}
+
+void Forcing(SpecifyResult* r, const Eigen::MatrixXcd& xt, const Eigen::VectorXcd& lt) {
+  const Eigen::Index m = r->input_matrix.cols();
   const int h = r->harmonics;
-  Eigen::PartialPivLU<Eigen::MatrixXcd> lu(xt);
-  const Eigen::MatrixXcd bprime = lu.solve(b.cast<cd>());  // eq. 105: B' = X^-1 B
-  const Eigen::MatrixXcd target = 2.0 * r->x;                // F_n = 2 X_n (eq. 45, 52)
-  std::vector<Eigen::MatrixXcd> response(h);                 // X~ G(jnw), eq. 49-50
+  const Eigen::MatrixXcd bprime = xt.partialPivLu().solve(r->input_matrix.cast<cd>());
+  const ModalTransfer g{xt, bprime, lt, r->omega};
+  const Eigen::MatrixXcd target = 2.0 * r->x;  // F_n = 2 X_n (eq. 45, 52)
   r->modal_gain.resize(h, m);
   ForcingSolution exact, approx;
-  exact.phasors.resize(m, h);
+  exact.phasors = ExactForcing(g, target, h);
   approx.phasors.resize(m, h);
   for (int k = 0; k < h; ++k) {
-    const cd s = kJ * (double(k + 1) * r->omega);
-    Eigen::MatrixXcd g = (s * Eigen::VectorXcd::Ones(lt.size()) - lt).cwiseInverse().asDiagonal() * bprime;
-    response[k] = xt * g;
-    r->modal_gain.row(k) = g.row(k);
-    // eq. 52: F_n = X~ G(jnw) U_n, least squares when m < N.
-    exact.phasors.col(k) = response[k].completeOrthogonalDecomposition().solve(target.col(k));
     // eq. 55: only the resonant mode, G_n(jnw) U_n = 2 (minimum-norm for several inputs).
-    const Eigen::RowVectorXcd gn = g.row(k);
+    const Eigen::RowVectorXcd gn = g.Resolvent(k)(k) * bprime.row(k);
+    r->modal_gain.row(k) = gn;
     const double g2 = gn.squaredNorm();
     approx.phasors.col(k) = g2 > 0 ? Eigen::VectorXcd(2.0 * gn.adjoint() / g2) : Eigen::VectorXcd::Zero(m);
   }
-  r->exact = Fidelity(exact, response, target);
-  r->approx = Fidelity(approx, response, target);
+  r->exact = Fidelity(exact, g, target);
+  r->approx = Fidelity(approx, g, target);
 }
 
 void FourierFidelity(const SpecifyProblem& p, SpecifyResult* r) {
   const Eigen::Index nt = static_cast<Eigen::Index>(p.trajectories.size());
   r->fourier_fidelity.resize(nt);
   r->fourier_rms.resize(nt);
-  Eigen::VectorXd times(kFidelitySamples);
-  for (int k = 0; k < kFidelitySamples; ++k) times(k) = p.period * k / kFidelitySamples;
-  Eigen::MatrixXd rep = FourierRepresentation(r->fourier / 2.0, p.period, times);
   for (Eigen::Index i = 0; i < nt; ++i) {
-    Eigen::VectorXd desired(kFidelitySamples);
-    for (int k = 0; k < kFidelitySamples; ++k) desired(k) = Evaluate(p.trajectories[i], times(k), p.period);
-    desired.array() -= desired.mean();
-    Eigen::VectorXd fr = rep.row(i).transpose();
+    Eigen::VectorXd times, desired;
+    DesiredSamples(p.trajectories[i], p.period, kFidelitySamples, &times, &desired);
+    desired.array() -= r->dc(i);
+    const Eigen::VectorXd fr = FourierRepresentation(r->fourier.row(i) / 2.0, p.period, times).row(0).transpose();
     r->fourier_fidelity(i) = sim::Correlation(fr, desired);
     const double rms = desired.norm();
     r->fourier_rms(i) = rms > 0 ? (fr - desired).norm() / rms : 0.0;
@@ -232,12 +260,7 @@ SpecifyResult Specify(const SpecifyProblem& p) {
   r.dc.resize(nt);
   for (Eigen::Index i = 0; i < nt; ++i) {
     c.row(i) = FourierCoefficients(p.trajectories[i], p.period, r.harmonics).transpose();
-    const auto& tr = p.trajectories[i];
-    // DC: the mean over the period (reported, then dropped per eq. 36 with a_0 = 0).
-    double mean = 0;
-    const int k = 2048;
-    for (int s = 0; s < k; ++s) mean += Evaluate(tr, p.period * s / k, p.period);
-    r.dc(i) = mean / k;
+    r.dc(i) = Mean(p.trajectories[i], p.period);  // reported, then dropped (eq. 36, a_0 = 0)
   }
   r.fourier = 2.0 * c;  // F = a - j b
   r.lambda = HarmonicEigenvalues(p.period, p.zeta, r.harmonics);

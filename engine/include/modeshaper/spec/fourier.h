@@ -49,6 +49,14 @@ double Evaluate(const Trajectory& tr, double t, double period);
 // the exact integral of the periodic piecewise-linear interpolant for uneven samples.
 Eigen::VectorXcd FourierCoefficients(const Trajectory& tr, double period, int harmonics);
 
+// The mean over one period (the DC term eq. 36 drops), offset included.
+double Mean(const Trajectory& tr, double period);
+
+// The desired trajectory at the points where it is known: its samples (one period, a
+// repeated end point dropped), or `count` even points of a waveform.
+void DesiredSamples(const Trajectory& tr, double period, int count, Eigen::VectorXd* times,
+                    Eigen::VectorXd* values);
+
 // The largest harmonic count a trajectory supports without aliasing (samples) or unbounded.
 int MaxHarmonics(const Trajectory& tr);
 
