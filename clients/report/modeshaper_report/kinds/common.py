@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from modeshaper_report import style
 from modeshaper_report.errors import ReportError
@@ -54,6 +55,33 @@ class Samples:
             node.at("times").fail("must be strictly increasing")
         self.states = node.at("states").matrix(rows=states, cols=k)
         self.inputs = node.at("inputs").matrix(cols=k) if node.has("inputs") else np.zeros((0, k))
+
+
+class FinalPeriod:
+    """The last period at the full simulation rate (``final_period.samples``): times, states and,
+    when the job had one, the reference at the same times."""
+
+    def __init__(self, node, states):
+        self.times = node.at("times").vector()
+        k = len(self.times)
+        if k < 2:
+            node.at("times").fail(f"has {k} samples, a period needs at least 2")
+        self.states = node.at("states").matrix(rows=states, cols=k)
+        self.reference = node.at("reference").matrix(rows=states, cols=k) if node.has("reference") else None
+
+    def response(self, i, t):
+        return np.interp(t, self.times, self.states[i])
+
+    def reference_at(self, i, t):
+        return np.interp(t, self.times, self.reference[i])
+
+
+def final_period(block, states):
+    """The block's full-rate last period, or None when the engine did not write one."""
+    fp = block.get("final_period")
+    if fp is None or not fp.has("samples"):
+        return None
+    return FinalPeriod(fp.at("samples"), states)
 
 
 def final_window(block, samples, period):
@@ -199,3 +227,55 @@ def finite_or_none(x):
 
 
 __all__ = ["ReportError"]
+
+
+def spacetime_figure(outdir, name, title, caption, t, panels, unit):
+    """States (rows) against time as colour, one panel per (label, N x T matrix); the view of a
+    travelling wave along a long body. All panels share one colour scale."""
+    panels = [(lab, m) for lab, m in panels if m is not None]
+    vmax = max(float(np.abs(m).max()) for _, m in panels) or 1.0
+    fig, axes = style.new_figure(rows=len(panels), sharex=True, row_in=2.8)
+    n = panels[0][1].shape[0]
+    for ax, (lab, m) in zip(axes[:, 0], panels):
+        im = ax.imshow(m, aspect="auto", origin="lower", cmap="RdBu_r", vmin=-vmax, vmax=vmax,
+                       extent=(t[0], t[-1], 0.5, n + 0.5), interpolation="nearest")
+        ax.set_title(lab, loc="left")
+        ax.set_ylabel("state index")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.grid(False)
+    axes[-1, 0].set_xlabel(TIME_LABEL)
+    fig.colorbar(im, ax=axes[:, 0].tolist(), label=f"value [{unit}]", shrink=0.9)
+    return style.save(fig, outdir, name, title, caption)
+
+
+def relative_to_first(x, ref=0):
+    """Eigenvector elements relative to element ``ref`` (Fig. 30B: the magnitude of an
+    eigenvector is arbitrary, so element ref is matched exactly): amplitude ratio and phase."""
+    x = np.asarray(x, dtype=complex)
+    if abs(x[ref]) == 0:
+        return np.full(len(x), np.nan), np.full(len(x), np.nan)
+    r = x / x[ref]
+    return np.abs(r), np.angle(r)
+
+
+def amplitude_phase_axes(ax_amp, ax_phase, element_labels, series):
+    """Fig. 30B / 34-35: amplitude ratio and relative phase per eigenvector element.
+
+    ``series`` is a list of (label, colour, marker, complex vector); each is shown relative to
+    its first element."""
+    idx = np.arange(1, len(element_labels) + 1)
+    width = 0.8 / max(1, len(series))
+    for k, (lab, color, marker, vec) in enumerate(series):
+        amp, ph = relative_to_first(vec)
+        off = (k - (len(series) - 1) / 2) * width
+        ax_amp.bar(idx + off, amp, width=width * 0.95, color=color, label=lab, alpha=0.85)
+        ax_phase.plot(idx + off, ph, marker, color=color, markersize=8, label=lab, linestyle="none")
+    for ax in (ax_amp, ax_phase):
+        ax.set_xticks(idx)
+        ax.set_xticklabels(element_labels, rotation=0 if len(idx) <= 12 else 90)
+        ax.set_xlabel("eigenvector element")
+    ax_amp.set_ylabel("amplitude |x_i / x_1| [1]")
+    ax_phase.set_ylabel("phase ∠(x_i / x_1) [rad]")
+    ax_phase.set_ylim(-np.pi * 1.1, np.pi * 1.1)
+    ax_phase.axhline(0.0, color="black", linewidth=0.7)
+    ax_amp.legend(loc="best")

@@ -59,12 +59,16 @@ def render_response(ctx, r, prefix, title, labels, ref, period):
                   + common.settling_text(r) + ".")
     sec.figures += common.response_figures(ctx.outdir, prefix + "_response", samples, labels,
                                            title + " (Figs. 20, 26)", "Every state from t = 0.", markers)
-    curves = [("simulated response", style.RESPONSE, "-", common.interp_response(samples))]
+    fp = common.final_period(r, len(labels))
+    curves = [("simulated response", style.RESPONSE, "-",
+               fp.response if fp is not None else common.interp_response(samples))]
     if ref is not None:
         curves.insert(0, ("desired (job reference)", style.DESIRED, "-", common.periodic_reference(*ref)))
+    elif fp is not None and fp.reference is not None:
+        curves.insert(0, ("desired (reference)", style.DESIRED, "-", fp.reference_at))
     if period is not None and period > 0:
         window = common.final_window(r, samples, period)
-        title = ("Response against the desired response (Fig. 27)" if ref is not None
+        title = ("Response against the desired response (Fig. 27)" if len(curves) > 1
                  else "Last full period of the response (no reference in the job, or no --job)")
         sec.figures += common.comparison_figures(
             ctx.outdir, prefix + "_comparison", labels, window, curves, title,
@@ -87,8 +91,10 @@ def render(ctx):
                ("steady-state amplitude", r.number("steady_state_amplitude", None)),
                ("period [s]", period)]
     rep = Report(f"simulate — {n} states", ctx.meta, summary)
-    if ctx.spec is None:
-        rep.notes.append("The desired reference is in the job, not the result: pass --job JOB.json to draw it.")
+    fp = r.get("final_period")
+    ref_in_result = fp is not None and fp.has("samples") and fp.at("samples").has("reference")
+    if ctx.spec is None and not ref_in_result:
+        rep.notes.append("The result carries no reference: pass the job with --job JOB.json to draw its reference.")
     rep.add(render_response(ctx, r, "simulate", "Simulated response", labels, ref, period))
     if r.has("forcing") and len(r.at("forcing")):
         sins = r.at("forcing").items()

@@ -76,13 +76,19 @@ def _desired_figures(ctx, d, labels, per_state):
     return figs
 
 
+def _response_fn(block, samples, n):
+    """The response over the last period: full rate when the engine wrote it, else decimated."""
+    fp = common.final_period(block, n)
+    return fp.response if fp is not None else common.interp_response(samples)
+
+
 def _comparison_figures(ctx, d, labels, per_state, samples, block):
     window = common.final_window(block, samples, d.period)
     curves = [("desired (DC removed)", style.DESIRED, "-",
                lambda i, tt: (per_state[i][1].evaluate(tt, d.period) - d.dc[per_state[i][0]])
                if per_state[i] else None),
               ("Fourier representation", style.FOURIER, "-", d.fourier),
-              ("simulated response", style.RESPONSE, "-", common.interp_response(samples))]
+              ("simulated response", style.RESPONSE, "-", _response_fn(block, samples, d.n))]
     return common.comparison_figures(
         ctx.outdir, "specify_comparison", labels, window, curves,
         "System response compared to the desired response (Fig. 21)",
@@ -146,6 +152,29 @@ def _state_table(r, d, labels, per_state):
                   "steady state (eq. 55) ρ", "last period vs Fourier ρ"], rows)
 
 
+def _spacetime_figure(ctx, d, per_state, samples, block):
+    """For bodies longer than one figure of panels: desired, Fourier and response as colour."""
+    if samples is not None:
+        window = common.final_window(block, samples, d.period)
+    else:
+        window = (0.0, d.period)
+    t = np.linspace(window[0], window[1], 400)
+    desired = None
+    if all(p is not None for p in per_state):
+        desired = np.array([p[1].evaluate(t, d.period) - d.dc[p[0]] for p in per_state])
+    fourier = np.array([d.fourier(i, t) for i in range(d.n)])
+    response = None
+    if samples is not None:
+        fn = _response_fn(block, samples, d.n)
+        response = np.array([fn(i, t) for i in range(d.n)])
+    return common.spacetime_figure(
+        ctx.outdir, "specify_spacetime", "Travelling wave along the states (Figs. 18, 19, 21)",
+        f"Every state over {'the last simulated' if samples is not None else 'one'} period, "
+        f"{window[0]:.4g}-{window[1]:.4g} s; DC removed.", t,
+        [("desired (DC removed)", desired), ("Fourier representation", fourier),
+         ("simulated response", response)], "job units")
+
+
 def render(ctx):
     r = ctx.result
     d = Design(r)
@@ -191,4 +220,7 @@ def render(ctx):
                                                "Sinusoidal forcing function response (Fig. 20)",
                                                "Every state from the start of forcing.", markers)
         sec.figures += _comparison_figures(ctx, d, labels, per_state, samples, sim)
+    if d.n > style.MAX_PANELS:
+        samples = common.Samples(sim.at("samples"), states=d.n) if sim is not None else None
+        rep.sections[0].figures.append(_spacetime_figure(ctx, d, per_state, samples, sim))
     return rep
