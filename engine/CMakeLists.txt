@@ -6,6 +6,15 @@ file(GLOB_RECURSE MODESHAPER_ENGINE_SOURCES CONFIGURE_DEPENDS src/*.cc)
 list(FILTER MODESHAPER_ENGINE_SOURCES EXCLUDE REGEX "c_api_export\\.cc$")
 add_library(modeshaper ${MODESHAPER_ENGINE_SOURCES})
 add_library(modeshaper::modeshaper ALIAS modeshaper)
+# SuiteSparse 5.12 ships no CMake config: SPQR (rank-revealing sparse QR) and UMFPACK (sparse
+# LU) for factorize (issue 3), wrapped in one imported target.
+find_path(SUITESPARSE_INCLUDE_DIR SuiteSparseQR.hpp PATH_SUFFIXES suitesparse REQUIRED)
+add_library(modeshaper_suitesparse INTERFACE IMPORTED)
+target_include_directories(modeshaper_suitesparse INTERFACE ${SUITESPARSE_INCLUDE_DIR})
+foreach(lib spqr umfpack cholmod amd colamd suitesparseconfig)
+  find_library(SUITESPARSE_${lib}_LIBRARY ${lib} REQUIRED)
+  target_link_libraries(modeshaper_suitesparse INTERFACE ${SUITESPARSE_${lib}_LIBRARY})
+endforeach()
 target_include_directories(modeshaper
   PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -14,7 +23,8 @@ target_include_directories(modeshaper
   PRIVATE src)
 target_link_libraries(modeshaper
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenSSL::Crypto $<BUILD_INTERFACE:modeshaper_warnings>)
+  PRIVATE OpenSSL::Crypto $<BUILD_INTERFACE:modeshaper_suitesparse>
+    $<BUILD_INTERFACE:modeshaper_warnings>)
 set_target_properties(modeshaper PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
 install(TARGETS modeshaper EXPORT modeshaperTargets

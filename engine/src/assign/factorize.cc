@@ -1,0 +1,403 @@
+// Dual-Domain Eigenstate Factorization, the four steps of section III: compile the equations,
+// eliminate direct assignments (Figure 23's fill of eigenvector elements), check the rank and
+// augment, then Newton's method (eq. 84-85) with a backtracking line search.
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "assign/dual_domain_system.h"
+#include "modeshaper/assignment.h"
+#include "modeshaper/error.h"
+#include "modeshaper/job.h"
+
+namespace modeshaper::assign {
+namespace {
+
+using cd = std::complex<double>;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kRepeatedTolerance = 1e-9;   // relative distance of two eigenvalues
+constexpr double kSelectionTolerance = 1e-7;  // residual of a candidate row of Z
+constexpr double kArmijo = 1e-4;
+constexpr double kMinAlpha = 1.0 / 1024 / 1024;
+constexpr double kDivergedNorm = 1e12;
+constexpr double kMaxConditionForStart = 1e12;
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+}  // namespace
+
+void CheckProblem(const DualDomainProblem& p) {
+  const int n = p.structure.n;
+  if (n % 2 != 0) {
+    throw JobError(ErrorCode::kOddStateCount, "/spec/model",
+                   "/spec/model: N = " + std::to_string(n) +
+                       " states; Dual-Domain Eigenstate Factorization sets every eigenvalue as a conjugate "
+                       "pair, so N must be even (use the optimize job, which leaves eigenvalues free, for odd N)");
+  }
+  if (p.eigenvalues.size() != n / 2) {
+    throw JobError(ErrorCode::kInvalidSpec, "/spec/eigenvalues",
+                   "/spec/eigenvalues: has " + std::to_string(p.eigenvalues.size()) + " entries, N/2 = " +
+                       std::to_string(n / 2) + " are needed (one per conjugate pair)");
+  }
+  Eigen::VectorXcd all(n);
+  all << p.eigenvalues, p.eigenvalues.conjugate();
+  for (int a = 0; a < n; ++a) {
+    if (!std::isfinite(all(a).real()) || !std::isfinite(all(a).imag())) {
+      throw JobError(ErrorCode::kNonFinite, "/spec/eigenvalues/" + std::to_string(a % (n / 2)), "/spec/eigenvalues: not finite");
+    }
+    for (int b = a + 1; b < n; ++b) {
+      if (std::abs(all(a) - all(b)) <= kRepeatedTolerance * std::max(1.0, std::abs(all(a)))) {
+        const int k = b % (n / 2);
+        const std::string path = "/spec/eigenvalues/" + std::to_string(k);
+        throw JobError(ErrorCode::kRepeatedEigenvalues, path,
+                       path + " = " + Num(all(b).real()) + (all(b).imag() < 0 ? "" : "+") + Num(all(b).imag()) +
+                           "j repeats another eigenvalue (or is real, so equal to its own conjugate); the method "
+                           "needs N distinct eigenvalues in conjugate pairs");
+      }
+    }
+  }
+  if (p.eigenvectors.rows() != n || p.eigenvectors.cols() == 0 || p.eigenvectors.cols() > n / 2) {
+    throw JobError(ErrorCode::kInvalidSpec, "/spec/eigenvectors",
+                   "/spec/eigenvectors: must be N x H with N = " + std::to_string(n) + " and 1 <= H <= N/2, got " +
+                       std::to_string(p.eigenvectors.rows()) + " x " + std::to_string(p.eigenvectors.cols()));
+  }
+  if (!p.eigenvectors.allFinite()) throw JobError(ErrorCode::kNonFinite, "/spec/eigenvectors", "/spec/eigenvectors: not finite");
+  for (Eigen::Index k = 0; k < p.eigenvectors.cols(); ++k) {
+    if (p.eigenvectors.col(k).norm() < 1e-300) {
+      throw JobError(ErrorCode::kZeroEigenvector, "/spec/eigenvectors",
+                     "/spec/eigenvectors: column " + std::to_string(k + 1) + " is zero; an eigenvector must not vanish");
+    }
+  }
+  if (p.magnitudes == Magnitudes::kGiven) {
+    if (p.gamma.size() != n / 2) throw JobError(ErrorCode::kInvalidSpec, "/spec/magnitudes", "/spec/magnitudes: needs N/2 values");
+    for (Eigen::Index k = 0; k < p.gamma.size(); ++k)
+      if (!(p.gamma(k) > 0) || !std::isfinite(p.gamma(k)))
+        throw JobError(ErrorCode::kInvalidSpec, "/spec/magnitudes/" + std::to_string(k), "/spec/magnitudes/" + std::to_string(k) + ": must be > 0");
+  }
+  const int dof = static_cast<int>(p.structure.free.size()) - static_cast<int>(p.structure.equality.rows());
+  if (dof < n) {
+    throw JobError(ErrorCode::kInconsistentConstraints, "/spec/model",
+                   "/spec/model: A~ has " + std::to_string(dof) + " free directions (" + std::to_string(p.structure.free.size()) +
+                       " free entries - " + std::to_string(p.structure.equality.rows()) +
+                       " independent equalities), fewer than the N = " + std::to_string(n) +
+                       " eigenvalue conditions; free more entries or use optimize");
+  }
+}
+
+namespace {
+
+// Least-squares projection of t onto {a : a_fixed = values, E a_free = rhs}.
+Eigen::MatrixXd Project(const AffineStructure& s, const Eigen::MatrixXd& t) {
+  Eigen::MatrixXd a = s.values;
+  Eigen::VectorXd tf(static_cast<Eigen::Index>(s.free.size()));
+  for (std::size_t f = 0; f < s.free.size(); ++f) tf(static_cast<Eigen::Index>(f)) = t(s.free[f] / s.n, s.free[f] % s.n);
+  if (s.equality.rows() > 0) {
+    const Eigen::MatrixXd eet = s.equality * s.equality.transpose();
+    tf += s.equality.transpose() * eet.ldlt().solve(s.rhs - s.equality * tf);
+  }
+  for (std::size_t f = 0; f < s.free.size(); ++f) a(s.free[f] / s.n, s.free[f] % s.n) = tf(static_cast<Eigen::Index>(f));
+  return a;
+}
+
+Eigen::MatrixXcd Targets(const DualDomainProblem& p) {
+  Eigen::MatrixXcd t = p.eigenvectors;
+  for (Eigen::Index k = 0; k < t.cols(); ++k) {
+    if (p.magnitudes == Magnitudes::kUnit) t.col(k).normalize();
+    if (p.magnitudes == Magnitudes::kGiven) t.col(k) *= p.gamma(k) / t.col(k).norm();
+  }
+  return t;
+}
+
+Eigen::MatrixXd InitialA(const DualDomainProblem& p, const Eigen::MatrixXcd& targets) {
+  const int n = p.structure.n;
+  if (p.initial_a.size() > 0) return Project(p.structure, p.initial_a);
+  if (targets.cols() == n / 2) {
+    Eigen::MatrixXcd xt(n, n);
+    xt << targets, targets.conjugate();
+    Eigen::VectorXcd l(n);
+    l << p.eigenvalues, p.eigenvalues.conjugate();
+    Eigen::JacobiSVD<Eigen::MatrixXcd> svd(xt);
+    const double cond = svd.singularValues()(0) / svd.singularValues()(n - 1);
+    if (std::isfinite(cond) && cond < kMaxConditionForStart) {
+      const Eigen::MatrixXcd a = xt * l.asDiagonal() * xt.inverse();  // eq. 42
+      return Project(p.structure, a.real());
+    }
+  }
+  return p.structure.values;
+}
+
+// Packs the start: targets for the specified modes, eigenvectors of A0 for the rest.
+Eigen::VectorXd InitialY(const DualDomainSystem& sys, const DualDomainProblem& p, const Eigen::MatrixXcd& targets,
+                         const Eigen::MatrixXd& a0) {
+  const int n = sys.n();
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(sys.size());
+  Eigen::MatrixXcd x(n, n / 2);
+  x.leftCols(targets.cols()) = targets;
+  if (targets.cols() < n / 2) {
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(a0.cast<cd>());
+    const Eigen::VectorXcd rest = p.eigenvalues.tail(n / 2 - targets.cols());
+    const auto match = MatchEigenvalues(rest, es.eigenvalues());
+    for (Eigen::Index k = 0; k < rest.size(); ++k) {
+      Eigen::VectorXcd v = es.eigenvectors().col(match[static_cast<std::size_t>(k)]).normalized();
+      if (p.magnitudes == Magnitudes::kGiven) v *= p.gamma(targets.cols() + k);
+      x.col(targets.cols() + k) = v;
+    }
+  }
+  for (int k = 0; k < n / 2; ++k) {
+    y(sys.LambdaRe(k)) = p.eigenvalues(k).real();
+    y(sys.LambdaIm(k)) = p.eigenvalues(k).imag();
+    for (int i = 0; i < n; ++i) {
+      y(sys.XRe(k, i)) = x(i, k).real();
+      y(sys.XIm(k, i)) = x(i, k).imag();
+    }
+    y(sys.Gamma(k)) = y(sys.Gamma(k + n / 2)) = x.col(k).norm();
+  }
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) y(sys.Entry(i, j)) = a0(i, j);
+  return y;
+}
+
+struct Candidate {
+  EigenvectorElement element;
+  int index = 0;  // into y
+};
+
+// Figure 23: every element of eigenvector 1 (real part, then imaginary), then eigenvector 2...
+std::vector<Candidate> FillOrder(const DualDomainSystem& sys, const Eigen::MatrixXcd& targets) {
+  std::vector<Candidate> out;
+  for (int k = 0; k < targets.cols(); ++k)
+    for (int part = 0; part < 2; ++part)
+      for (int i = 0; i < sys.n(); ++i) {
+        Candidate c;
+        c.element = {k, i, part == 1, part == 1 ? targets(i, k).imag() : targets(i, k).real()};
+        c.index = part == 1 ? sys.XIm(k, i) : sys.XRe(k, i);
+        out.push_back(c);
+      }
+  return out;
+}
+
+class Selection {
+ public:
+  Selection(DualDomainSystem* sys, const std::vector<Candidate>& order, FactorizeReport* r)
+      : sys_(sys), order_(order), r_(r) {}
+
+  // Assigns elements in fill order until the count matches, skipping each element whose row
+  // of the null-space basis Z is spanned by the rows already taken: it is implied by the
+  // equations and the earlier assignments, and assigning it would make the Jacobian singular.
+  void Fill(const Eigen::VectorXd& y, bool sparse) {
+    const SparseMatrix j = sys_->Jacobian(y);
+    const Eigen::MatrixXd z = TrailingNullSpace(j, sparse);
+    const Eigen::Index d = z.cols();
+    Eigen::MatrixXd basis(d, d);
+    Eigen::Index taken = 0;
+    std::vector<int> chosen;
+    for (next_ = 0; next_ < order_.size() && taken < d; ++next_) {
+      const Candidate& c = order_[next_];
+      Eigen::VectorXd v = z.row(sys_->column(c.index)).transpose();
+      for (int pass = 0; pass < 2; ++pass) v -= basis.leftCols(taken) * (basis.leftCols(taken).transpose() * v);
+      if (v.norm() > kSelectionTolerance) {
+        basis.col(taken++) = v.normalized();
+        chosen.push_back(static_cast<int>(next_));
+        r_->assigned.push_back(c.element);
+      } else {
+        r_->implied.push_back(c.element);
+      }
+    }
+    for (int k : chosen) sys_->SetDirect(order_[static_cast<std::size_t>(k)].index, true);
+  }
+
+  // Section III.3: while SPQR finds the Jacobian column-rank deficient, specify the next
+  // eigenvector elements (keeping each one that lowers the deficiency).
+  bool Augment(const Eigen::VectorXd& y, double rank_tolerance) {
+    RankInfo rank = SparseQrRank(sys_->Jacobian(y), rank_tolerance);
+    for (; rank.rank < sys_->columns() && next_ < order_.size(); ++next_) {
+      const Candidate& c = order_[next_];
+      const Eigen::Index deficiency = sys_->columns() - rank.rank;
+      sys_->SetDirect(c.index, true);
+      RankInfo trial = SparseQrRank(sys_->Jacobian(y), rank_tolerance);
+      if (sys_->columns() - trial.rank < deficiency) {
+        r_->augmented.push_back(c.element);
+        rank = trial;
+      } else {
+        sys_->SetDirect(c.index, false);
+      }
+    }
+    r_->jacobian_rank = static_cast<int>(rank.rank);
+    r_->jacobian_cols = sys_->columns();
+    r_->rank_tolerance_used = rank.tolerance;
+    return rank.rank == sys_->columns();
+  }
+
+ private:
+  DualDomainSystem* sys_;
+  const std::vector<Candidate>& order_;
+  FactorizeReport* r_;
+  std::size_t next_ = 0;
+};
+
+double MaxAbs(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff(); }
+
+void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver method, const JobContext* ctx,
+            Eigen::VectorXd* y, FactorizeReport* r) {
+  Eigen::VectorXd h = sys.Residual(*y);
+  bool used_set = false;
+  for (int it = 0; it < o.max_iterations; ++it) {
+    if (ctx != nullptr && ctx->ShouldStop()) {
+      r->status = ctx->Cancelled() ? SolveStatus::kCancelled : SolveStatus::kTimedOut;
+      r->message = "stopped at iteration " + std::to_string(it);
+      return;
+    }
+    const double res = MaxAbs(h);
+    const LinearSolve step = SolveLinear(sys.Jacobian(*y), -h, method, o.rank_tolerance);
+    if (!used_set || step.used != LinearSolver::kSparseLu) r->linear_solver_used = ToString(step.used);
+    used_set = true;
+    if (!step.ok) {
+      r->status = SolveStatus::kSingular;
+      r->message = "the Jacobian became singular at iteration " + std::to_string(it) + " (residual " + Num(res) + ")";
+      return;
+    }
+    const double phi0 = h.squaredNorm();
+    double alpha = 1.0;
+    Eigen::VectorXd trial = *y;
+    sys.Step(&trial, step.x, alpha);
+    Eigen::VectorXd ht = sys.Residual(trial);
+    while (o.line_search && !(ht.allFinite() && ht.squaredNorm() <= (1 - 2 * kArmijo * alpha) * phi0) && alpha > kMinAlpha) {
+      alpha /= 2;
+      trial = *y;
+      sys.Step(&trial, step.x, alpha);
+      ht = sys.Residual(trial);
+    }
+    const double moved = alpha * MaxAbs(step.x);
+    r->iterations.push_back({it + 1, res, moved, alpha});
+    if (!ht.allFinite() || MaxAbs(trial) > kDivergedNorm) {
+      r->status = SolveStatus::kDiverged;
+      r->message = "the iterate became non-finite or exceeded " + Num(kDivergedNorm) + " at iteration " + std::to_string(it + 1);
+      return;
+    }
+    if (o.line_search && alpha <= kMinAlpha && ht.squaredNorm() > phi0) {
+      r->status = SolveStatus::kDiverged;
+      r->message = "line search stalled at residual " + Num(res) + ": a local minimum of |h|, not a root";
+      return;
+    }
+    *y = trial;
+    h = ht;
+    const double scale = std::max(1.0, MaxAbs(sys.A(*y).reshaped()));
+    if (moved < o.step_tolerance && MaxAbs(h) <= o.residual_tolerance * scale) {
+      r->status = SolveStatus::kConverged;
+      r->message = "parameter change " + Num(moved) + " < " + Num(o.step_tolerance) + " after " + std::to_string(it + 1) + " iterations";
+      return;
+    }
+  }
+  r->status = SolveStatus::kIterationLimit;
+  r->message = "no convergence in " + std::to_string(o.max_iterations) + " iterations (residual " + Num(MaxAbs(h)) + ")";
+}
+
+void Verify(const DualDomainProblem& p, const Eigen::MatrixXcd& targets, FactorizeReport* r) {
+  const int n = p.structure.n;
+  Eigen::EigenSolver<Eigen::MatrixXd> es(r->a);
+  if (es.info() != Eigen::Success) {
+    r->eigenvalue_error = std::numeric_limits<double>::infinity();
+    return;
+  }
+  Eigen::VectorXcd want(n);
+  want << p.eigenvalues, p.eigenvalues.conjugate();
+  const auto match = MatchEigenvalues(want, es.eigenvalues());
+  r->computed_eigenvalues.resize(n);
+  r->eigenvalue_error = 0;
+  for (int k = 0; k < n; ++k) {
+    r->computed_eigenvalues(k) = es.eigenvalues()(match[static_cast<std::size_t>(k)]);
+    r->eigenvalue_error = std::max(r->eigenvalue_error, std::abs(r->computed_eigenvalues(k) - want(k)) / std::max(1.0, std::abs(want(k))));
+  }
+  const Eigen::MatrixXcd v = es.eigenvectors();
+  Eigen::MatrixXcd aligned(n, n / 2);
+  for (int k = 0; k < n / 2; ++k) {
+    const Eigen::VectorXcd vk = v.col(match[static_cast<std::size_t>(k)]);
+    const cd c = vk.dot(r->eigenvectors.col(k)) / vk.squaredNorm();  // best complex scale onto the solution
+    aligned.col(k) = c * vk;
+  }
+  r->assigned_element_error = 0;
+  for (const auto* list : {&r->assigned, &r->augmented})
+    for (const auto& e : *list) {
+      const cd z = aligned(e.state, e.mode);
+      r->assigned_element_error = std::max(r->assigned_element_error, std::abs((e.imag ? z.imag() : z.real()) - e.value));
+    }
+  r->target_match.resize(targets.cols());
+  for (Eigen::Index k = 0; k < targets.cols(); ++k)
+    r->target_match(k) = std::abs(aligned.col(k).dot(targets.col(k))) / (aligned.col(k).norm() * targets.col(k).norm());
+}
+
+}  // namespace
+
+bool FactorizeOptions::IsValid(std::string* why) const {
+  auto fail = [&](std::string m) {
+    if (why) *why = std::move(m);
+    return false;
+  };
+  if (max_iterations < 1) return fail("max_iterations = " + std::to_string(max_iterations) + ": must be >= 1");
+  if (!(step_tolerance > 0)) return fail("step_tolerance = " + Num(step_tolerance) + ": must be > 0");
+  if (!(residual_tolerance > 0)) return fail("residual_tolerance = " + Num(residual_tolerance) + ": must be > 0");
+  if (!(rank_tolerance > 0 && rank_tolerance < 1)) return fail("rank_tolerance = " + Num(rank_tolerance) + ": must be in (0, 1)");
+  if (dense_limit < 0) return fail("dense_limit = " + std::to_string(dense_limit) + ": must be >= 0");
+  return true;
+}
+
+FactorizeReport Factorize(const DualDomainProblem& p, const FactorizeOptions& o, const JobContext* ctx) {
+  CheckProblem(p);
+  const int n = p.structure.n;
+  FactorizeReport r;
+  r.structure_linearised = p.structure.linearised;
+  r.unknowns_total = 2 * n * n + 2 * n;
+  r.free_entries = static_cast<int>(p.structure.free.size());
+  r.equalities = static_cast<int>(p.structure.equality.rows());
+  r.linear_solver_given = ToString(o.linear_solver);
+  const Eigen::MatrixXcd targets = Targets(p);
+  DualDomainSystem sys(p.structure, p.magnitudes == Magnitudes::kFree);
+  Eigen::VectorXd y = InitialY(sys, p, targets, InitialA(p, targets));
+
+  const auto t0 = Clock::now();
+  const bool sparse = o.linear_solver == LinearSolver::kSparseLu || o.linear_solver == LinearSolver::kSparseQr ||
+                      (o.linear_solver == LinearSolver::kAuto && sys.columns() > o.dense_limit);
+  const std::vector<Candidate> order = FillOrder(sys, targets);
+  Selection sel(&sys, order, &r);
+  sel.Fill(y, sparse);
+  if (ctx != nullptr) ctx->Progress(0.3, "rank check");
+  const bool full = sel.Augment(y, o.rank_tolerance);
+  r.direct = sys.direct_count();
+  r.solved_unknowns = sys.columns();
+  r.equations = sys.equations();
+  r.seconds_selection = Seconds(t0);
+  r.linear_solver_used = r.linear_solver_given;
+
+  const auto t1 = Clock::now();
+  if (!full) {
+    r.status = SolveStatus::kSingular;
+    r.message = "the Jacobian stays rank deficient (rank " + std::to_string(r.jacobian_rank) + " of " +
+                std::to_string(r.jacobian_cols) + ") after assigning every target eigenvector element";
+  } else {
+    LinearSolver method = o.linear_solver;
+    if (method == LinearSolver::kAuto) method = sparse ? LinearSolver::kSparseLu : LinearSolver::kDenseQr;
+    if (ctx != nullptr) ctx->Progress(0.4, "newton");
+    Newton(sys, o, method, ctx, &y, &r);
+  }
+  r.seconds_newton = Seconds(t1);
+  r.residual = MaxAbs(sys.Residual(y));
+  r.a = sys.A(y);
+  r.eigenvectors.resize(n, n / 2);
+  r.gamma.resize(n / 2);
+  for (int k = 0; k < n / 2; ++k) {
+    for (int i = 0; i < n; ++i) r.eigenvectors(i, k) = cd(y(sys.XRe(k, i)), y(sys.XIm(k, i)));
+    r.gamma(k) = y(sys.Gamma(k));
+  }
+  if (r.a.allFinite()) Verify(p, targets, &r);
+  return r;
+}
+
+}  // namespace modeshaper::assign

@@ -1,0 +1,37 @@
+#pragma once
+// Linear algebra of the Newton iteration: rank-revealing sparse QR (SuiteSparse SPQR), sparse
+// LU (UMFPACK) and dense QR (Eigen), behind one interface that says which one ran.
+#include <string>
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+
+#include "modeshaper/assign/factorize.h"
+
+namespace modeshaper::assign {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;
+
+struct RankInfo {
+  Eigen::Index rank = 0;
+  double tolerance = 0;  // absolute tolerance SPQR used
+};
+
+// Numerical rank of a (m x n) by SPQR with tol = relative * largest column 2-norm.
+RankInfo SparseQrRank(const SparseMatrix& a, double relative);
+
+// For j (rows x cols, rows <= cols): an orthonormal cols x (cols - rows) basis Z of vectors
+// orthogonal to the range of j^T, i.e. the trailing columns of Q in j^T = Q R. Z spans
+// null(j) when j has full row rank (and lies inside it otherwise).
+Eigen::MatrixXd TrailingNullSpace(const SparseMatrix& j, bool sparse);
+
+// Least-squares solution of j x = b (j square or tall, full column rank expected).
+struct LinearSolve {
+  bool ok = false;
+  LinearSolver used = LinearSolver::kAuto;
+  Eigen::VectorXd x;
+};
+LinearSolve SolveLinear(const SparseMatrix& j, const Eigen::VectorXd& b, LinearSolver method,
+                        double rank_tolerance);
+
+}  // namespace modeshaper::assign
