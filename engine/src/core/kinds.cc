@@ -3,7 +3,7 @@
 namespace modeshaper::internal {
 
 std::vector<JobKind> BuiltinKinds() {
-  return {SpecifyKind(), SimulateKind()};
+  return {SpecifyKind(), SimulateKind(), FactorizeKind(), RealizeKind()};
 }
 
 }  // namespace modeshaper::internal

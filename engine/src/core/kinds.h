@@ -8,6 +8,8 @@ namespace modeshaper::internal {
 
 JobKind SpecifyKind();
 JobKind SimulateKind();
+JobKind FactorizeKind();
+JobKind RealizeKind();
 
 std::vector<JobKind> BuiltinKinds();
 
