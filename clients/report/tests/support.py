@@ -40,6 +40,21 @@ def cli_path():
     return max(found, key=lambda p: p.stat().st_mtime) if found else None
 
 
+def cli_kinds():
+    """The job kinds the CLI in use knows (empty without a CLI)."""
+    cli = cli_path()
+    if cli is None:
+        return set()
+    proc = subprocess.run([str(cli), "kinds"], capture_output=True, text=True, timeout=60)
+    return {line.split("\t")[0] for line in proc.stdout.splitlines() if line.strip()}
+
+
+def skip_unless_cli_knows(tc, kind):
+    """A CLI older than the job kind is a stale build, not a failure of the report."""
+    if kind not in cli_kinds():
+        tc.skipTest(f"the CLI {cli_path()} does not know kind {kind!r}: rebuild it to run this")
+
+
 def run_job(job, out):
     """Runs JOB through the CLI into OUT; returns the parsed result (asserts success)."""
     cli = cli_path()

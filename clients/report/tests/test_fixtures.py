@@ -3,6 +3,9 @@
 Each tests/jobs/NAME.json is run through the CLI and compared with fixtures/NAME.result.json:
 the same keys at every level, the same value types, the same array lengths and matrix shapes.
 Numbers may differ (wall time, engine refinements). Regenerate with regenerate_fixtures.py.
+optimize_format_sample.result.json has no job: it is written by hand in the format of
+engine/src/optimize/optimize_kind.cc, and the optimize examples in schemas/examples check real
+results through test_render.py.
 """
 
 import json
@@ -58,6 +61,7 @@ class FixturesMatchEngine(unittest.TestCase):
             with self.subTest(job=job.name), support.tempdir() as d:
                 fixture = support.FIXTURES / f"{job.stem}.result.json"
                 self.assertTrue(fixture.is_file(), f"{fixture} missing: run tests/regenerate_fixtures.py")
+                support.skip_unless_cli_knows(self, json.loads(job.read_text())["kind"])
                 live = support.run_job(job, f"{d}/r.json")
                 diff = structure_diff(json.loads(fixture.read_text()), live)
                 self.assertIsNone(diff, f"{fixture.name} is stale ({diff}): run tests/regenerate_fixtures.py")

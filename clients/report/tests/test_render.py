@@ -62,6 +62,70 @@ class RendersCommittedFixtures(unittest.TestCase):
         self.assertIn("Model parameters", page)
 
 
+    def test_factorize_draws_desired_and_achieved_eigenstates(self):
+        out, m = self.render("factorize_three_mass")
+        names = [f["name"] for f in m["figures"]]
+        self.assertEqual(names, ["factorize_response", "factorize_eigenvectors", "factorize_eigenvalues",
+                                 "factorize_convergence"])
+        self.assertEqual(m["figures"][0]["height_px"], style.height_px(6))
+        svg = (Path(out) / "factorize_response.svg").read_text()
+        self.assertIn("desired eigenstates", svg)
+        self.assertIn("x3_dot", svg)
+
+    def test_realize_compares_target_and_realised_matrix(self):
+        out, m = self.render("realize_three_mass")
+        self.assertEqual([f["name"] for f in m["figures"]], ["realize_a_tilde", "realize_eigenvalues"])
+        self.assertIn("realised − target", (Path(out) / "realize_a_tilde.svg").read_text())
+        self.assertIn("Physical parameters and gains", (Path(out) / "index.html").read_text())
+
+    def test_inverse_dynamics_draws_figures_11_to_14(self):
+        out, m = self.render("inverse_dynamics_crawl")
+        names = {f["name"] for f in m["figures"]}
+        self.assertEqual(names, {"inverse_dynamics_correlation", "inverse_dynamics_vertical_dynamic",
+                                 "inverse_dynamics_horizontal_dynamic", "inverse_dynamics_internal_dynamic",
+                                 "inverse_dynamics_internal_map_dynamic", "inverse_dynamics_thoracic_dynamic"})
+        self.assertIn("lift-off", (Path(out) / "inverse_dynamics_internal_dynamic.svg").read_text())
+
+    def test_optimize_format_sample_draws_figures_30_31_and_table_3(self):
+        out, m = self.render("optimize_format_sample", with_job=False)
+        self.assertEqual([f["name"] for f in m["figures"]],
+                         ["optimize_eigenvalues", "optimize_eigenvectors", "optimize_jcomp"])
+        table = next(t for t in m["tables"] if t["caption"].endswith("(Table III)"))
+        met, not_met, failed, trials = table["rows"]
+        self.assertAlmostEqual(met[1], 75.0)      # 9 of 12 converged with phi met
+        self.assertAlmostEqual(not_met[1], 100 / 12)
+        self.assertAlmostEqual(failed[1], 200 / 12)
+        self.assertEqual(trials[1], 12)
+
+    def test_several_optimize_results_are_compared_on_one_page(self):
+        d = support.tempdir()
+        self.addCleanup(d.cleanup)
+        base = json.loads((support.FIXTURES / "optimize_format_sample.result.json").read_text())
+        paths = []
+        for k, (form, backend) in enumerate([("strict", "ipopt"), ("relaxed", "ipopt"), ("strict", "pattern_search")]):
+            doc = json.loads(json.dumps(base))
+            doc["result"]["formulation"], doc["result"]["backend"] = form, backend
+            for t in doc["result"]["trials"]:
+                t["j_comp"] = None if t["j_comp"] is None else t["j_comp"] * (k + 1) ** 2
+            paths.append(Path(d.name) / f"{form}_{backend}.json")
+            paths[-1].write_text(json.dumps(doc))
+        proc = support.subprocess.run([support.PYTHON, str(support.TOOL), *map(str, paths), "--out", f"{d.name}/study"],
+                                      capture_output=True, text=True, timeout=600)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertEqual(len(proc.stdout.split()), 4)
+        m = support.check_report(self, f"{d.name}/study")
+        self.assertEqual([f["name"] for f in m["figures"]], ["study_jcomp"])
+        page = (Path(d.name) / "study" / "index.html").read_text()
+        for p in paths:
+            self.assertIn(f"{p.stem}/index.html", page)
+            support.check_report(self, Path(d.name) / "study" / p.stem)
+        self.assertIn("relaxed / ipopt", (Path(d.name) / "study" / "study_jcomp.svg").read_text())
+
+    def test_every_kind_with_a_report_has_a_fixture(self):
+        kinds_with_fixture = {json.loads(p.read_text())["kind"] for p in support.FIXTURES.glob("*.result.json")}
+        self.assertEqual(set(kinds.known_kinds()) - kinds_with_fixture, set())
+
+
 @unittest.skipIf(support.cli_path() is None, "no modeshaper CLI built (set MODESHAPER_CLI)")
 class RendersExampleJobs(unittest.TestCase):
     """Runs every schemas/examples job through the CLI and renders its result with --job."""
@@ -73,6 +137,7 @@ class RendersExampleJobs(unittest.TestCase):
             kind = json.loads(job.read_text()).get("kind")
             with self.subTest(example=job.name, kind=kind), support.tempdir() as d:
                 self.assertIn(kind, kinds.known_kinds(), f"no report for kind {kind!r} (issue 8)")
+                support.skip_unless_cli_knows(self, kind)
                 support.run_job(job, f"{d}/result.json")
                 proc = support.render(f"{d}/result.json", f"{d}/report", job)
                 self.assertEqual(proc.returncode, 0, proc.stderr)

@@ -12,6 +12,10 @@ from modeshaper_report.errors import ReportError
 RENDERERS = {
     "specify": "specify",
     "simulate": "simulate",
+    "factorize": "factorize",
+    "realize": "realize",
+    "optimize": "optimize",
+    "inverse_dynamics": "inverse_dynamics",
 }
 
 

@@ -22,10 +22,9 @@ class StateLabel:
         return f"{self.name} [{self.unit}]"
 
 
-def state_labels(n, result=None, names=None, default_unit="job units"):
-    """Names and units of n states: a model's state list if the result carries one, else the
-    given names, else x1..xn."""
-    model = result.get("model") if result is not None else None
+def state_labels(n, model=None, names=None, default_unit="job units"):
+    """Names and units of n states: a plant model's state list (``ModelJson``'s "states") when
+    given and of the right length, else the given names, else x1..xn."""
     if model is not None and model.has("states"):
         states = model.at("states").items()
         if len(states) == n:
@@ -258,15 +257,15 @@ def relative_to_first(x, ref=0):
     return np.abs(r), np.angle(r)
 
 
-def amplitude_phase_axes(ax_amp, ax_phase, element_labels, series):
+def amplitude_phase_axes(ax_amp, ax_phase, element_labels, series, ref=0):
     """Fig. 30B / 34-35: amplitude ratio and relative phase per eigenvector element.
 
     ``series`` is a list of (label, colour, marker, complex vector); each is shown relative to
-    its first element."""
+    its element ``ref``."""
     idx = np.arange(1, len(element_labels) + 1)
     width = 0.8 / max(1, len(series))
     for k, (lab, color, marker, vec) in enumerate(series):
-        amp, ph = relative_to_first(vec)
+        amp, ph = relative_to_first(vec, ref)
         off = (k - (len(series) - 1) / 2) * width
         ax_amp.bar(idx + off, amp, width=width * 0.95, color=color, label=lab, alpha=0.85)
         ax_phase.plot(idx + off, ph, marker, color=color, markersize=8, label=lab, linestyle="none")
@@ -274,8 +273,9 @@ def amplitude_phase_axes(ax_amp, ax_phase, element_labels, series):
         ax.set_xticks(idx)
         ax.set_xticklabels(element_labels, rotation=0 if len(idx) <= 12 else 90)
         ax.set_xlabel("eigenvector element")
-    ax_amp.set_ylabel("amplitude |x_i / x_1| [1]")
-    ax_phase.set_ylabel("phase ∠(x_i / x_1) [rad]")
+    name = element_labels[ref]
+    ax_amp.set_ylabel(f"amplitude |x_i / x_{name}| [1]")
+    ax_phase.set_ylabel(f"phase ∠(x_i / x_{name}) [rad]")
     ax_phase.set_ylim(-np.pi * 1.1, np.pi * 1.1)
     ax_phase.axhline(0.0, color="black", linewidth=0.7)
     ax_amp.legend(loc="best")

@@ -83,7 +83,7 @@ def render(ctx):
     r = ctx.result
     samples_states = r.at("samples").at("states").integer("rows")
     n = r.integer("states", samples_states)
-    labels = common.state_labels(n, r)
+    labels = common.state_labels(n, r.get("model"))
     ref = _reference(ctx, n)
     period = _period(ctx, r, ref)
     summary = [("states", n), ("inputs", r.integer("inputs", None)),
