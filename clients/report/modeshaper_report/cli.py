@@ -56,7 +56,8 @@ def _load(path, what):
 
 
 def build(result_doc, result_source, outdir, job_doc=None, job_source=""):
-    """Renders one result into outdir; returns (page path, kind, result Node, meta). Raises ReportError."""
+    """Renders one result into outdir; returns (page path, kind, result Node, meta, job spec Node
+    or None). Raises ReportError."""
     kind, result, meta = envelope(result_doc, result_source)
     render = kinds.renderer(kind, result_source)
     spec = None
@@ -70,7 +71,7 @@ def build(result_doc, result_source, outdir, job_doc=None, job_source=""):
         spec = job.at("spec")
     os.makedirs(outdir, exist_ok=True)
     report = render(kinds.Context(result, spec, outdir, meta, result_source))
-    return page.write(report, outdir, os.path.basename(result_source)), kind, result, meta
+    return page.write(report, outdir, os.path.basename(result_source)), kind, result, meta, spec
 
 
 def _stem(path, used):
@@ -98,8 +99,9 @@ def run(results, outdir, jobs):
     for res, job in zip(results, jobs):
         stem = _stem(res, used)
         job_doc = _load(job, "job") if job else None
-        page_path, kind, node, meta = build(_load(res, "result"), res, os.path.join(outdir, stem), job_doc, job or "")
-        entries.append((stem, kind, node, meta, page_path))
+        page_path, kind, node, meta, spec = build(_load(res, "result"), res, os.path.join(outdir, stem), job_doc,
+                                                  job or "")
+        entries.append((stem, kind, node, meta, page_path, spec))
     report = study.build(entries, outdir)
     return [e[4] for e in entries] + [page.write(report, outdir, f"{len(entries)} results")]
 

@@ -121,6 +121,28 @@ class RendersCommittedFixtures(unittest.TestCase):
             support.check_report(self, Path(d.name) / "study" / p.stem)
         self.assertIn("relaxed / ipopt", (Path(d.name) / "study" / "study_jcomp.svg").read_text())
 
+    def test_shapeability_format_sample_draws_rows_and_the_study_tabulates_delta_per_actuator_set(self):
+        out, m = self.render("shapeability_format_sample", with_job=False)
+        self.assertEqual([f["name"] for f in m["figures"]], ["shapeability_rows"])
+        d = support.tempdir()
+        self.addCleanup(d.cleanup)
+        paths, jobs = [], []
+        for k, actuated in enumerate([[1, 3], [1, 2, 3]]):
+            doc = json.loads((support.FIXTURES / "shapeability_format_sample.result.json").read_text())
+            doc["result"]["delta"] = 2 + k
+            paths.append(Path(d.name) / f"set{k + 1}.json")
+            paths[-1].write_text(json.dumps(doc))
+            jobs += ["--job", str(Path(d.name) / f"job{k + 1}.json")]
+            Path(jobs[-1]).write_text(json.dumps({"kind": "shapeability", "spec": {
+                "model": {"type": "mass_chain", "masses": 3, "actuated": actuated}}}))
+        proc = support.subprocess.run([support.PYTHON, str(support.TOOL), *map(str, paths), "--out", f"{d.name}/study",
+                                       *jobs], capture_output=True, text=True, timeout=600)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        manifest = json.loads((Path(d.name) / "study" / "manifest.json").read_text())
+        table = next(t for t in manifest["tables"] if t["caption"].startswith("Degree of shapeability"))
+        self.assertEqual([(r[1], r[2]) for r in table["rows"]],
+                         [("mass_chain: actuated 1, 3 of 3", 2), ("mass_chain: actuated 1, 2, 3 of 3", 3)])
+
     def test_every_kind_with_a_report_has_a_fixture(self):
         kinds_with_fixture = {json.loads(p.read_text())["kind"] for p in support.FIXTURES.glob("*.result.json")}
         self.assertEqual(set(kinds.known_kinds()) - kinds_with_fixture, set())

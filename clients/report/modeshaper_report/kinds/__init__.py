@@ -16,6 +16,7 @@ RENDERERS = {
     "realize": "realize",
     "optimize": "optimize",
     "inverse_dynamics": "inverse_dynamics",
+    "shapeability": "shapeability",
 }
 
 
