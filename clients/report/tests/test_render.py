@@ -121,14 +121,14 @@ class RendersCommittedFixtures(unittest.TestCase):
             support.check_report(self, Path(d.name) / "study" / p.stem)
         self.assertIn("relaxed / ipopt", (Path(d.name) / "study" / "study_jcomp.svg").read_text())
 
-    def test_shapeability_format_sample_draws_rows_and_the_study_tabulates_delta_per_actuator_set(self):
-        out, m = self.render("shapeability_format_sample", with_job=False)
+    def test_shapeability_draws_rows_and_the_study_tabulates_delta_per_actuator_set(self):
+        out, m = self.render("shapeability_three_mass")
         self.assertEqual([f["name"] for f in m["figures"]], ["shapeability_rows"])
         d = support.tempdir()
         self.addCleanup(d.cleanup)
         paths, jobs = [], []
         for k, actuated in enumerate([[1, 3], [1, 2, 3]]):
-            doc = json.loads((support.FIXTURES / "shapeability_format_sample.result.json").read_text())
+            doc = json.loads((support.FIXTURES / "shapeability_three_mass.result.json").read_text())
             doc["result"]["delta"] = 2 + k
             paths.append(Path(d.name) / f"set{k + 1}.json")
             paths[-1].write_text(json.dumps(doc))
