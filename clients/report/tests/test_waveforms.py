@@ -46,11 +46,14 @@ class WaveformsMatchEngine(unittest.TestCase):
                 ours = coefficients(tr, period, h)
                 scale = max(1.0, float(np.abs(engine[i]).max()))
                 np.testing.assert_allclose(ours, engine[i], atol=2e-5 * scale, rtol=0)
-                # The DC the engine removed is the mean of the same curve. The engine takes it
-                # from 2048 equally spaced values (specify.cc), so it is good to max|f| / 1024.
-                t = (np.arange(GRID) + 0.5) * period / GRID
-                f = tr.evaluate(t, period)
-                self.assertAlmostEqual(f.mean(), dc[i], delta=np.abs(f).max() / 1024 + 1e-12)
+                # The DC the engine removed is the mean of the same curve (for evenly spaced
+                # samples, the mean of the samples, as the DFT convention has it).
+                if tr.samples is not None and tr.times is None:
+                    mean = tr.samples.mean()
+                else:
+                    t = (np.arange(GRID) + 0.5) * period / GRID
+                    mean = tr.evaluate(t, period).mean()
+                self.assertAlmostEqual(mean, dc[i], delta=2e-5 * max(1.0, abs(dc[i])))
 
     def test_fixture_coefficients_match_reconstructed_waveforms(self):
         job = json.loads((support.JOBS / "specify_waveforms.json").read_text())
