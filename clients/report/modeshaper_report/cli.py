@@ -74,6 +74,10 @@ def build(result_doc, result_source, outdir, job_doc=None, job_source=""):
     return page.write(report, outdir, os.path.basename(result_source)), kind, result, meta, spec
 
 
+def _source(path):
+    return "<stdin>" if path == "-" else path
+
+
 def _stem(path, used):
     base = os.path.basename(path)
     for suffix in (".json", ".result"):
@@ -94,7 +98,7 @@ def run(results, outdir, jobs):
     jobs = jobs or [None] * len(results)
     if len(results) == 1:
         job_doc = _load(jobs[0], "job") if jobs[0] else None
-        return [build(_load(results[0], "result"), results[0], outdir, job_doc, jobs[0] or "")[0]]
+        return [build(_load(results[0], "result"), _source(results[0]), outdir, job_doc, jobs[0] or "")[0]]
     entries, used = [], set()
     for res, job in zip(results, jobs):
         stem = _stem(res, used)
@@ -120,6 +124,13 @@ def main(argv=None):
     except (OSError, UsageError) as e:
         sys.stderr.write(f"modeshaper-report: {e}\n")
         return USAGE
+    except Exception as e:  # a bug of ours must still not greet the user with a traceback
+        if os.environ.get("MODESHAPER_REPORT_DEBUG"):
+            raise
+        sys.stderr.write(f"modeshaper-report: internal error ({type(e).__name__}: {e}) while rendering "
+                         f"{', '.join(args.results)}; rerun with MODESHAPER_REPORT_DEBUG=1 for the traceback "
+                         "and report it\n")
+        return BAD_RESULT
     for p in pages:
         print(p)
     return OK
