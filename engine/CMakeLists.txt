@@ -5,6 +5,10 @@ configure_file(include/modeshaper/version.h.in
 file(GLOB_RECURSE MODESHAPER_ENGINE_SOURCES CONFIGURE_DEPENDS src/*.cc)
 list(FILTER MODESHAPER_ENGINE_SOURCES EXCLUDE REGEX "c_api_export\\.cc$")
 add_library(modeshaper ${MODESHAPER_ENGINE_SOURCES})
+# Optimisation backends (issue 4): Ipopt and NLopt stay private to the engine.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(NLopt 2.7 REQUIRED)
 add_library(modeshaper::modeshaper ALIAS modeshaper)
 # SuiteSparse 5.12 ships no CMake config: SPQR (rank-revealing sparse QR) and UMFPACK (sparse
 # LU) for factorize (issue 3), wrapped in one imported target.
@@ -23,7 +27,8 @@ target_include_directories(modeshaper
   PRIVATE src)
 target_link_libraries(modeshaper
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenSSL::Crypto $<BUILD_INTERFACE:modeshaper_suitesparse>
+  PRIVATE OpenSSL::Crypto $<BUILD_INTERFACE:PkgConfig::IPOPT> $<BUILD_INTERFACE:NLopt::nlopt>
+    $<BUILD_INTERFACE:modeshaper_suitesparse>
     $<BUILD_INTERFACE:modeshaper_warnings>)
 set_target_properties(modeshaper PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 

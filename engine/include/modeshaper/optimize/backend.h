@@ -1,0 +1,134 @@
+#pragma once
+// Solver backends for an Nlp (Drake-style): a backend declares what it supports; the public,
+// non-virtual Solve checks capability, merges the job's limits into the options, resets the
+// result and calls DoSolve. Results are generic, with typed per-backend details.
+#include <memory>
+#include <string>
+#include <variant>
+
+#include "modeshaper/job.h"
+#include "modeshaper/optimize/nlp.h"
+#include "modeshaper/status.h"
+
+namespace modeshaper::optimize {
+
+enum class BackendKind { kIpopt, kPatternSearch, kCobyla };
+std::string_view ToString(BackendKind k);
+
+struct Capabilities {
+  bool needs_derivatives = false;     // uses grad/jac: the Nlp must be smooth
+  bool nonlinear_constraints = false; // handles c(x) directly
+};
+
+// Defaults are named here once; 0 for a limit means "the backend's default".
+struct IpoptOptions {
+  // The Hessian is always Ipopt's limited-memory (L-BFGS) approximation: the models give
+  // exact first derivatives only.
+  double tolerance = 1e-8;            // Ipopt `tol`
+  double constraint_tolerance = 1e-8; // Ipopt `constr_viol_tol`
+  int max_iterations = 3000;          // Ipopt `max_iter`
+  int lbfgs_memory = 6;               // Ipopt `limited_memory_max_history`
+  bool derivative_test = false;       // Ipopt's first-order derivative checker
+  std::string output_file;            // Ipopt's log (derivative checker report), "" = none
+};
+
+// MATLAB patternsearch (R2023) defaults, in variables scaled to their bound width:
+// InitialMeshSize 1, MeshExpansion 2, MeshContraction 0.5, MeshTolerance 1e-6,
+// MaxFunctionEvaluations 2000*n, MaxIterations 100*n, UseCompletePoll false,
+// PollMethod GPSPositiveBasis2N. Ours differ where noted.
+struct PatternSearchOptions {
+  enum class Poll { kGps2N, kMadsOrthogonal };
+  enum class Barrier { kExtreme, kProgressive };
+  Poll poll = Poll::kGps2N;
+  Barrier barrier = Barrier::kProgressive;
+  double initial_mesh = 0.25;   // MATLAB 1: our variables are scaled to [0, 1], so 1 would
+                                // jump from bound to bound
+  double expansion = 2.0;
+  double contraction = 0.5;
+  double mesh_tolerance = 1e-6;
+  int max_evaluations = 0;      // 0: 2000 * n (MATLAB)
+  int max_iterations = 0;       // 0: 100 * n (MATLAB)
+  bool opportunistic = true;    // MATLAB UseCompletePoll = false
+  std::uint64_t seed = 1;       // MADS directions
+};
+
+struct CobylaOptions {
+  double initial_step = 0.1;    // rho_begin as a fraction of each variable's scale
+  double xtol_rel = 1e-8;
+  double ftol_rel = 1e-12;
+  int max_evaluations = 0;      // 0: 2000 * n
+};
+
+struct SolverOptions {
+  double time_limit_s = 0;      // per solve, 0 = none (the job's deadline always applies)
+  IpoptOptions ipopt;
+  PatternSearchOptions pattern;
+  CobylaOptions cobyla;
+  // One line per rule, "field = value: rule"; false with `why` set on the first violation.
+  bool IsValid(std::string* why) const;
+};
+
+struct IpoptDetails {
+  int status = 0;               // Ipopt::ApplicationReturnStatus
+  int iterations = 0;
+  Eigen::VectorXd z_lower, z_upper, lambda;  // bound and constraint multipliers
+};
+struct PatternSearchDetails {
+  double final_mesh = 0;
+  int successful_polls = 0;
+  bool phase_one = false;       // extreme barrier from an infeasible start
+};
+struct CobylaDetails {
+  int nlopt_result = 0;         // nlopt_result
+};
+using BackendDetails = std::variant<std::monostate, IpoptDetails, PatternSearchDetails, CobylaDetails>;
+
+struct SolverResult {
+  SolveStatus status = SolveStatus::kNotSet;
+  std::string raw_status;
+  Eigen::VectorXd x;
+  double f = 0;
+  double violation = 0;         // Violation(nlp, x, c(x))
+  int evaluations = 0;          // objective evaluations
+  int iterations = 0;
+  double seconds = 0;
+  BackendDetails details;
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual BackendKind kind() const = 0;
+  virtual Capabilities capabilities() const = 0;
+
+  // Throws JobError(kUnsupported) when the backend cannot serve `nlp`. Never throws for a
+  // numerical outcome: that is result->status.
+  void Solve(const Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+             const JobContext& ctx, SolverResult* result) const;
+  // Throws JobError(kUnsupported, path) when this backend cannot serve an Nlp like that.
+  void CheckCapable(bool smooth, int constraints, const std::string& path) const;
+
+ protected:
+  virtual void DoSolve(const Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+                       const JobContext& ctx, SolverResult* result) const = 0;
+};
+
+std::unique_ptr<Backend> MakeBackend(BackendKind kind);
+
+// Shared by backends: a stop reason from the job's cancel flag and deadline plus the solve's
+// own time limit.
+class StopWatch {
+ public:
+  StopWatch(const JobContext& ctx, double time_limit_s);
+  bool ShouldStop() const;
+  SolveStatus StopStatus() const;  // kCancelled or kTimedOut
+  double Seconds() const;
+  double Remaining() const;        // +inf when unlimited
+
+ private:
+  const JobContext& ctx_;
+  double limit_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace modeshaper::optimize

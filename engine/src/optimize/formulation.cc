@@ -1,0 +1,177 @@
+// Strict (eq. 90) and relaxed (eq. 92) formulations: values and exact first derivatives.
+#include "optimize/formulation.h"
+
+#include <cmath>
+
+namespace modeshaper::optimize::internal {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMinVectorNorm = 1e-8;  // relaxed: a free eigenvector must not vanish
+
+double Width(const VariableBound& b) {
+  if (std::isfinite(b.lower) && std::isfinite(b.upper) && b.upper > b.lower) return b.upper - b.lower;
+  return std::max(b.start_upper - b.start_lower, 1e-12);
+}
+
+}  // namespace
+
+DesignNlp::DesignNlp(const OptimizeProblem& p, const std::string& path)
+    : problem_(p), map_(p, path), targets_(Targets(p)) {
+  const int n = p.model->states();
+  unspecified_ = n - static_cast<int>(p.targets.size());
+  const int ny = map_.reduced();
+  const int extra = p.formulation == Formulation::kRelaxed ? unspecified_ * (1 + n) : 0;
+  lower_.resize(ny + extra);
+  upper_.resize(ny + extra);
+  scale_.resize(ny + extra);
+  for (int j = 0; j < ny; ++j) {
+    const VariableBound& b = p.bounds[static_cast<std::size_t>(map_.independent()[static_cast<std::size_t>(j)])];
+    lower_(j) = b.lower;
+    upper_(j) = b.upper;
+    scale_(j) = Width(b);
+  }
+  if (extra > 0) {
+    // eq. 92: real free eigenvalues with Re lambda <= phi as a bound; eigenvectors in [-1, 1]^N,
+    // used normalised (the thesis leaves them unnormalised, which admits the trivial X = 0).
+    lower_.segment(ny, unspecified_).setConstant(p.relaxed_eigenvalue_lower);
+    upper_.segment(ny, unspecified_).setConstant(p.phi);
+    scale_.segment(ny, unspecified_).setConstant(p.phi - p.relaxed_eigenvalue_lower);
+    lower_.tail(unspecified_ * n).setConstant(-1.0);
+    upper_.tail(unspecified_ * n).setConstant(1.0);
+    scale_.tail(unspecified_ * n).setConstant(2.0);
+  }
+  const int nlin = LinearCount();
+  const int neig = p.formulation == Formulation::kStrict ? unspecified_ : 0;
+  c_lower_.resize(nlin + neig);
+  c_upper_.resize(nlin + neig);
+  for (int k = 0; k < nlin; ++k) {
+    const VariableBound& b = p.bounds[static_cast<std::size_t>(map_.dependent()[static_cast<std::size_t>(k)])];
+    c_lower_(k) = b.lower;
+    c_upper_(k) = b.upper;
+  }
+  c_lower_.tail(neig).setConstant(-kInf);
+  c_upper_.tail(neig).setConstant(p.phi);  // eq. 89
+}
+
+Eigen::VectorXd DesignNlp::ToParameters(const Eigen::VectorXd& x) const {
+  return FullParameters(problem_, map_.Design(x.head(map_.reduced())));
+}
+
+Eigen::VectorXd DesignNlp::FromParameters(const Eigen::VectorXd& full) const {
+  Eigen::VectorXd x(variables());
+  x.head(map_.reduced()) = map_.Reduce(DesignValues(problem_, full));
+  if (problem_.formulation != Formulation::kRelaxed || unspecified_ == 0) return x;
+  const int n = problem_.model->states();
+  const Eigen::MatrixXd a = problem_.model->ClosedLoop(full);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(a);
+  const EigenSplit split = SplitEigenvalues(targets_.lambda, es.eigenvalues());
+  const int ny = map_.reduced();
+  for (int k = 0; k < unspecified_; ++k) {
+    const int i = split.unspecified[static_cast<std::size_t>(k)];
+    x(ny + k) = std::clamp(es.eigenvalues()(i).real(), problem_.relaxed_eigenvalue_lower, problem_.phi);
+    Eigen::VectorXd v = es.eigenvectors().col(i).real();
+    if (v.norm() < 1e-6 * es.eigenvectors().col(i).norm()) v = es.eigenvectors().col(i).imag();
+    if (!(v.norm() > 0) || !v.allFinite()) v = Eigen::VectorXd::Unit(n, k % n);
+    x.segment(ny + unspecified_ + k * n, n) = v / v.cwiseAbs().maxCoeff();
+  }
+  return x;
+}
+
+Eigen::VectorXd DesignNlp::ChainToReduced(const Eigen::SparseMatrix<double>& jac, const Eigen::MatrixXd& w) const {
+  const auto n = w.rows();
+  Eigen::VectorXd wv(n * n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) wv(i * n + j) = w(i, j);  // row-major vec, as the model
+  const Eigen::VectorXd g_full = jac.transpose() * wv;
+  Eigen::VectorXd g_design(static_cast<Eigen::Index>(problem_.design.size()));
+  for (std::size_t k = 0; k < problem_.design.size(); ++k) g_design(static_cast<Eigen::Index>(k)) = g_full(problem_.design[k]);
+  return map_.t().transpose() * g_design;
+}
+
+bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
+  const int ny = map_.reduced();
+  const Eigen::VectorXd y = x.head(ny);
+  const Eigen::VectorXd design = map_.Design(y);
+  const Eigen::VectorXd full = FullParameters(problem_, design);
+  models::Derivatives d;
+  if (derivatives) d = problem_.model->Differentiate(full);
+  else d.a = problem_.model->ClosedLoop(full);
+  if (!d.a.allFinite()) return false;
+  const int nlin = LinearCount();
+  out->c.resize(constraints());
+  for (int k = 0; k < nlin; ++k) out->c(k) = design(map_.dependent()[static_cast<std::size_t>(k)]);
+  if (derivatives) {
+    out->grad.setZero(variables());
+    out->jac.setZero(constraints(), variables());
+    for (int k = 0; k < nlin; ++k) out->jac.row(k).head(ny) = map_.t().row(map_.dependent()[static_cast<std::size_t>(k)]);
+  }
+  const bool ok = problem_.formulation == Formulation::kStrict ? EvaluateStrict(y, d, derivatives, out)
+                                                               : EvaluateRelaxed(x, d, derivatives, out);
+  return ok && std::isfinite(out->f) && out->c.allFinite() &&
+         (!derivatives || (out->grad.allFinite() && out->jac.allFinite()));
+}
+
+bool DesignNlp::EvaluateStrict(const Eigen::VectorXd&, const models::Derivatives& d, bool derivatives,
+                               NlpPoint* out) const {
+  const Eigen::MatrixXcd r = Residual(d.a, targets_.x, targets_.lambda);
+  const double j = MatrixNorm(r, problem_.norm);
+  out->f = 0.5 * j * j;  // eq. 90 minimised as J1^2 / 2: same minimiser, smooth at J1 = 0
+  if (unspecified_ == 0) {
+    if (derivatives) out->grad.head(map_.reduced()) = ChainToReduced(d.jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
+    return true;
+  }
+  Eigen::EigenSolver<Eigen::MatrixXd> es(d.a, derivatives);
+  if (es.info() != Eigen::Success) return false;
+  const EigenSplit split = SplitEigenvalues(targets_.lambda, es.eigenvalues());
+  const int nlin = LinearCount();
+  for (int k = 0; k < unspecified_; ++k) out->c(nlin + k) = es.eigenvalues()(split.unspecified[static_cast<std::size_t>(k)]).real();
+  if (!derivatives) return true;
+  out->grad.head(map_.reduced()) = ChainToReduced(d.jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
+  // d lambda_i = w_i^H dA v_i with W = V^-1 (rows are the left eigenvectors, w_i^H v_i = 1).
+  const Eigen::MatrixXcd v = es.eigenvectors();
+  Eigen::PartialPivLU<Eigen::MatrixXcd> lu(v);
+  const Eigen::MatrixXcd w = lu.inverse();
+  if (!w.allFinite()) return false;
+  for (int k = 0; k < unspecified_; ++k) {
+    const int i = split.unspecified[static_cast<std::size_t>(k)];
+    const Eigen::MatrixXd dlam_da = (w.row(i).transpose() * v.col(i).transpose()).real();
+    out->jac.row(nlin + k).head(map_.reduced()) = ChainToReduced(d.jacobian, dlam_da).transpose();
+  }
+  return true;
+}
+
+bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivatives& d, bool derivatives,
+                                NlpPoint* out) const {
+  const int n = problem_.model->states();
+  const int m = static_cast<int>(targets_.lambda.size());
+  const int ny = map_.reduced();
+  Eigen::MatrixXcd xs(n, m + unspecified_);
+  Eigen::VectorXcd ls(m + unspecified_);
+  xs.leftCols(m) = targets_.x;
+  ls.head(m) = targets_.lambda;
+  Eigen::VectorXd norms(unspecified_);
+  for (int k = 0; k < unspecified_; ++k) {
+    const Eigen::VectorXd v = x.segment(ny + unspecified_ + k * n, n);
+    norms(k) = v.norm();
+    if (!(norms(k) > kMinVectorNorm)) return false;
+    xs.col(m + k) = (v / norms(k)).cast<std::complex<double>>();
+    ls(m + k) = x(ny + k);
+  }
+  const Eigen::MatrixXcd r = Residual(d.a, xs, ls);  // eq. 91, all eigenstates
+  const double j = MatrixNorm(r, problem_.norm);
+  out->f = 0.5 * j * j;
+  if (!derivatives) return true;
+  const Eigen::MatrixXcd g = HalfSquareGradient(r, problem_.norm);
+  out->grad.head(ny) = ChainToReduced(d.jacobian, GradientInA(g, xs));
+  for (int k = 0; k < unspecified_; ++k) {
+    const Eigen::VectorXd vt = xs.col(m + k).real();
+    const Eigen::VectorXd gk = g.col(m + k).real();  // the residual of a real eigenstate is real
+    out->grad(ny + k) = -gk.dot(vt);
+    const Eigen::VectorXd g_vt = d.a.transpose() * gk - x(ny + k) * gk;
+    out->grad.segment(ny + unspecified_ + k * n, n) = (g_vt - vt * vt.dot(g_vt)) / norms(k);
+  }
+  return true;
+}
+
+}  // namespace modeshaper::optimize::internal

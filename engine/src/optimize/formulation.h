@@ -1,0 +1,68 @@
+#pragma once
+// Strict (eq. 90) and relaxed (eq. 92) formulations as Nlps over the design variables left
+// free by the model's linear equalities.
+#include <memory>
+
+#include "modeshaper/optimize/nlp.h"
+#include "modeshaper/optimize/problem.h"
+#include "optimize/residual.h"
+
+namespace modeshaper::optimize::internal {
+
+// Design variables d = d0 + T y: the equalities g(A~) = 0 are eliminated by Gaussian
+// elimination, y being the non-pivot design variables. The pivot (dependent) variables keep
+// their bounds as linear constraints.
+class DesignMap {
+ public:
+  // Throws JobError(kInconsistentConstraints, path) when the equalities contradict each other.
+  DesignMap(const OptimizeProblem& p, const std::string& path);
+  int reduced() const { return static_cast<int>(independent_.size()); }
+  const std::vector<int>& independent() const { return independent_; }  // into p.design
+  const std::vector<int>& dependent() const { return dependent_; }
+  Eigen::VectorXd Design(const Eigen::VectorXd& y) const { return d0_ + t_ * y; }
+  const Eigen::MatrixXd& t() const { return t_; }
+  Eigen::VectorXd Reduce(const Eigen::VectorXd& design) const;  // the independent entries
+
+ private:
+  std::vector<int> independent_, dependent_;
+  Eigen::VectorXd d0_;
+  Eigen::MatrixXd t_;  // design x reduced
+};
+
+// Variables [y] (strict) or [y, lambda_K, v_K] (relaxed); constraints: dependent-variable
+// bounds (linear), then for strict the unspecified real parts by descending order.
+class DesignNlp : public Nlp {
+ public:
+  DesignNlp(const OptimizeProblem& p, const std::string& path);
+
+  int variables() const override { return static_cast<int>(lower_.size()); }
+  int constraints() const override { return static_cast<int>(c_lower_.size()); }
+  const Eigen::VectorXd& lower() const override { return lower_; }
+  const Eigen::VectorXd& upper() const override { return upper_; }
+  const Eigen::VectorXd& constraint_lower() const override { return c_lower_; }
+  const Eigen::VectorXd& constraint_upper() const override { return c_upper_; }
+  const Eigen::VectorXd& scale() const override { return scale_; }
+  bool smooth() const override { return IsSmooth(problem_.norm); }
+  bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const override;
+
+  // Nlp point for a full model parameter vector (relaxed: free eigenstates from A~ itself).
+  Eigen::VectorXd FromParameters(const Eigen::VectorXd& full) const;
+  Eigen::VectorXd ToParameters(const Eigen::VectorXd& x) const;
+  const OptimizeProblem& problem() const { return problem_; }
+  int unspecified() const { return unspecified_; }
+
+ private:
+  int LinearCount() const { return static_cast<int>(map_.dependent().size()); }
+  // d f / d y for a gradient in A~ (N x N) via the model's exact d vec(A~)/dp.
+  Eigen::VectorXd ChainToReduced(const Eigen::SparseMatrix<double>& jac, const Eigen::MatrixXd& w) const;
+  bool EvaluateStrict(const Eigen::VectorXd& y, const models::Derivatives& d, bool derivatives, NlpPoint* out) const;
+  bool EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivatives& d, bool derivatives, NlpPoint* out) const;
+
+  OptimizeProblem problem_;
+  DesignMap map_;
+  TargetMatrices targets_;
+  int unspecified_ = 0;
+  Eigen::VectorXd lower_, upper_, c_lower_, c_upper_, scale_;
+};
+
+}  // namespace modeshaper::optimize::internal

@@ -1,0 +1,227 @@
+// Ipopt (interior point) with exact first derivatives and an L-BFGS Hessian.
+#include <coin/IpIpoptApplication.hpp>
+#include <coin/IpTNLP.hpp>
+
+#include <cmath>
+#include <mutex>
+
+#include "optimize/backends.h"
+
+namespace modeshaper::optimize::internal {
+namespace {
+
+using Ipopt::Index;
+using Ipopt::Number;
+
+constexpr double kIpoptInf = 1e20;
+
+double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kIpoptInf : -kIpoptInf); }
+
+class NlpAdapter : public Ipopt::TNLP {
+ public:
+  NlpAdapter(const Nlp& nlp, const Eigen::VectorXd& x0, const StopWatch& watch)
+      : nlp_(nlp), x0_(x0), watch_(watch), cache_(nlp) {}
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& style) override {
+    n = nlp_.variables();
+    m = nlp_.constraints();
+    nnz_jac_g = n * m;  // dense: the problems are small
+    nnz_h_lag = 0;
+    style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+    for (Index i = 0; i < n; ++i) {
+      x_l[i] = Finite(nlp_.lower()(i));
+      x_u[i] = Finite(nlp_.upper()(i));
+    }
+    for (Index i = 0; i < m; ++i) {
+      g_l[i] = Finite(nlp_.constraint_lower()(i));
+      g_u[i] = Finite(nlp_.constraint_upper()(i));
+    }
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
+    if (init_x)
+      for (Index i = 0; i < n; ++i) x[i] = x0_(i);
+    return true;
+  }
+
+  bool eval_f(Index n, const Number* x, bool, Number& f) override {
+    const NlpPoint* p = cache_.Get(Map(x, n), false);
+    if (p == nullptr) return false;
+    f = p->f;
+    return true;
+  }
+
+  bool eval_grad_f(Index n, const Number* x, bool, Number* g) override {
+    const NlpPoint* p = cache_.Get(Map(x, n), true);
+    if (p == nullptr) return false;
+    Eigen::Map<Eigen::VectorXd>(g, n) = p->grad;
+    return true;
+  }
+
+  bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
+    const NlpPoint* p = cache_.Get(Map(x, n), false);
+    if (p == nullptr) return false;
+    Eigen::Map<Eigen::VectorXd>(g, m) = p->c;
+    return true;
+  }
+
+  bool eval_jac_g(Index n, const Number* x, bool, Index m, Index, Index* rows, Index* cols, Number* values) override {
+    if (values == nullptr) {
+      for (Index i = 0; i < m; ++i)
+        for (Index j = 0; j < n; ++j) {
+          rows[i * n + j] = i;
+          cols[i * n + j] = j;
+        }
+      return true;
+    }
+    const NlpPoint* p = cache_.Get(Map(x, n), true);
+    if (p == nullptr) return false;
+    for (Index i = 0; i < m; ++i)
+      for (Index j = 0; j < n; ++j) values[i * n + j] = p->jac(i, j);
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_l, const Number* z_u, Index m,
+                         const Number*, const Number* lambda, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    x_ = Map(x, n);
+    z_l_ = Map(z_l, n);
+    z_u_ = Map(z_u, n);
+    lambda_ = m > 0 ? Eigen::VectorXd(Map(lambda, m)) : Eigen::VectorXd();
+  }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number, Number,
+                             Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = iter;
+    return !watch_.ShouldStop();  // false asks Ipopt to stop: the job's cancel flag or deadline
+  }
+
+  const Eigen::VectorXd& x() const { return x_; }
+  const Eigen::VectorXd& z_lower() const { return z_l_; }
+  const Eigen::VectorXd& z_upper() const { return z_u_; }
+  const Eigen::VectorXd& lambda() const { return lambda_; }
+  int evaluations() const { return cache_.evaluations(); }
+  int iterations() const { return iterations_; }
+
+ private:
+  static Eigen::VectorXd Map(const Number* x, Index n) { return Eigen::Map<const Eigen::VectorXd>(x, n); }
+
+  const Nlp& nlp_;
+  Eigen::VectorXd x0_;
+  const StopWatch& watch_;
+  PointCache cache_;
+  Eigen::VectorXd x_, z_l_, z_u_, lambda_;
+  int iterations_ = 0;
+};
+
+SolveStatus MapStatus(Ipopt::ApplicationReturnStatus s, const StopWatch& watch) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded:
+    case Ipopt::Solved_To_Acceptable_Level: return SolveStatus::kConverged;
+    case Ipopt::Infeasible_Problem_Detected: return SolveStatus::kInfeasible;
+    case Ipopt::Maximum_Iterations_Exceeded: return SolveStatus::kIterationLimit;
+    case Ipopt::Maximum_CpuTime_Exceeded: return SolveStatus::kTimedOut;
+    case Ipopt::User_Requested_Stop: return watch.StopStatus();
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+    case Ipopt::Feasible_Point_Found: return SolveStatus::kConverged;
+    case Ipopt::Diverging_Iterates:
+    case Ipopt::Restoration_Failed:
+    case Ipopt::Error_In_Step_Computation:
+    case Ipopt::Invalid_Number_Detected:
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return SolveStatus::kDiverged;
+    default: return SolveStatus::kDiverged;
+  }
+}
+
+std::string RawStatus(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed: return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option: return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    default: return "Ipopt_status_" + std::to_string(static_cast<int>(s));
+  }
+}
+
+class IpoptBackend : public Backend {
+ public:
+  BackendKind kind() const override { return BackendKind::kIpopt; }
+  Capabilities capabilities() const override { return {true, true}; }
+
+ protected:
+  void DoSolve(const Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options, const JobContext& ctx,
+               SolverResult* result) const override {
+    const IpoptOptions& o = options.ipopt;
+    StopWatch watch(ctx, options.time_limit_s);
+    Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(nlp, x0, watch);
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+    auto& opts = *app->Options();
+    opts.SetIntegerValue("print_level", o.output_file.empty() ? 0 : 5);
+    opts.SetStringValue("sb", "yes");
+    if (!o.output_file.empty()) {
+      opts.SetStringValue("output_file", o.output_file);
+      opts.SetIntegerValue("file_print_level", 5);
+    }
+    opts.SetStringValue("hessian_approximation", "limited-memory");
+    opts.SetIntegerValue("limited_memory_max_history", o.lbfgs_memory);
+    opts.SetNumericValue("tol", o.tolerance);
+    opts.SetNumericValue("constr_viol_tol", o.constraint_tolerance);
+    opts.SetIntegerValue("max_iter", o.max_iterations);
+    if (options.time_limit_s > 0) opts.SetNumericValue("max_cpu_time", options.time_limit_s);
+    if (o.derivative_test) {
+      opts.SetStringValue("derivative_test", "first-order");
+      opts.SetNumericValue("derivative_test_perturbation", 1e-7);
+      opts.SetNumericValue("derivative_test_tol", 1e-4);
+    }
+    Ipopt::ApplicationReturnStatus s;
+    {
+      // Ipopt 3.11's MUMPS interface keeps global state: one factorisation at a time.
+      static std::mutex mumps;
+      std::lock_guard<std::mutex> lock(mumps);
+      s = app->Initialize();
+      if (s == Ipopt::Solve_Succeeded) s = app->OptimizeTNLP(adapter);
+    }
+    result->raw_status = RawStatus(s);
+    result->status = MapStatus(s, watch);
+    result->x = adapter->x().size() == x0.size() ? adapter->x() : x0;
+    result->evaluations = adapter->evaluations();
+    result->iterations = adapter->iterations();
+    NlpPoint p;
+    if (nlp.Evaluate(result->x, false, &p)) {
+      result->f = p.f;
+      result->violation = Violation(nlp, result->x, p.c);
+    } else {
+      result->f = std::numeric_limits<double>::infinity();
+      result->status = SolveStatus::kDiverged;
+    }
+    IpoptDetails d;
+    d.status = static_cast<int>(s);
+    d.iterations = adapter->iterations();
+    d.z_lower = adapter->z_lower();
+    d.z_upper = adapter->z_upper();
+    d.lambda = adapter->lambda();
+    result->details = d;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> MakeIpoptBackend() { return std::make_unique<IpoptBackend>(); }
+
+}  // namespace modeshaper::optimize::internal

@@ -1,0 +1,96 @@
+// One solve from a start, the figures a design achieves, and the Figure 30 diagnostics.
+#include "modeshaper/optimize/optimize.h"
+
+#include <cmath>
+
+#include "optimize/formulation.h"
+#include "optimize/residual.h"
+#include "optimize/study.h"
+
+namespace modeshaper::optimize {
+
+DesignFigures Figures(const OptimizeProblem& problem, const Eigen::VectorXd& parameters) {
+  const internal::TargetMatrices t = internal::Targets(problem);
+  const Eigen::MatrixXd a = problem.model->ClosedLoop(parameters);
+  DesignFigures f;
+  const Eigen::MatrixXcd r = internal::Residual(a, t.x, t.lambda);
+  f.j_comp = internal::MatrixNorm(r, Norm::kFrobenius);  // eq. 29
+  f.j_norm = internal::MatrixNorm(r, problem.norm);
+  f.max_unspecified_real = -std::numeric_limits<double>::infinity();
+  if (!a.allFinite()) {
+    f.j_comp = f.j_norm = f.max_unspecified_real = std::numeric_limits<double>::infinity();
+    return f;
+  }
+  Eigen::EigenSolver<Eigen::MatrixXd> es(a, false);
+  const internal::EigenSplit split = internal::SplitEigenvalues(t.lambda, es.eigenvalues());
+  if (!split.unspecified.empty()) f.max_unspecified_real = es.eigenvalues()(split.unspecified.front()).real();
+  f.phi_met = f.max_unspecified_real <= problem.phi + problem.phi_tolerance;
+  return f;
+}
+
+EigenMatchDiagnostics Diagnose(const OptimizeProblem& problem, const Eigen::VectorXd& parameters, int reference_state) {
+  const internal::TargetMatrices t = internal::Targets(problem);
+  const Eigen::MatrixXd a = problem.model->ClosedLoop(parameters);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(a);
+  const internal::EigenSplit split = internal::SplitEigenvalues(t.lambda, es.eigenvalues());
+  const auto m = t.lambda.size();
+  const auto n = a.rows();
+  EigenMatchDiagnostics d;
+  d.reference_state = reference_state;
+  d.target_eigenvalues = t.lambda;
+  d.achieved_eigenvalues.resize(m);
+  d.achieved_eigenvectors.resize(n, m);
+  d.phase_error.resize(m, n);
+  d.amplitude_error.resize(m, n);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    const int i = split.specified[static_cast<std::size_t>(k)];
+    d.achieved_eigenvalues(k) = es.eigenvalues()(i);
+    Eigen::VectorXcd v = es.eigenvectors().col(i);
+    const std::complex<double> tr = t.x(reference_state, k), vr = v(reference_state);
+    if (std::abs(vr) > 0) v *= tr / vr;  // the eigenvector's scale is arbitrary: match x_ref
+    d.achieved_eigenvectors.col(k) = v;
+    for (Eigen::Index s = 0; s < n; ++s) {
+      const std::complex<double> want = t.x(s, k) / tr, got = v(s) / tr;
+      if (std::abs(want) > 0) {
+        d.phase_error(k, s) = std::arg(got / want);  // wrapped to (-pi, pi]
+        d.amplitude_error(k, s) = std::abs(got) / std::abs(want) - 1.0;
+      } else {
+        d.phase_error(k, s) = 0;
+        d.amplitude_error(k, s) = std::abs(got);  // a zero target element: the absolute amplitude
+      }
+    }
+  }
+  d.unspecified_eigenvalues.resize(static_cast<Eigen::Index>(split.unspecified.size()));
+  for (std::size_t k = 0; k < split.unspecified.size(); ++k)
+    d.unspecified_eigenvalues(static_cast<Eigen::Index>(k)) = es.eigenvalues()(split.unspecified[k]);
+  return d;
+}
+
+namespace internal {
+
+TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOptions& options,
+                  const Eigen::VectorXd& start, const JobContext& ctx) {
+  TrialResult t;
+  backend.Solve(nlp, nlp.FromParameters(start), options, ctx, &t.solve);
+  t.parameters = nlp.ToParameters(t.solve.x);
+  t.figures = Figures(nlp.problem(), t.parameters);
+  t.status = t.solve.status;
+  if (t.status == SolveStatus::kConverged && !t.figures.phi_met) t.status = SolveStatus::kPhiNotMet;
+  return t;
+}
+
+}  // namespace internal
+
+TrialResult Optimize(const OptimizeProblem& problem, const Backend& backend, const SolverOptions& options,
+                     const Eigen::VectorXd& start, const JobContext& ctx) {
+  CheckProblem(problem, "/spec");
+  if (start.size() != problem.model->parameter_count()) {
+    throw JobError(ErrorCode::kInvalidSpec, "/spec/starts",
+                   "a start has " + std::to_string(start.size()) + " parameters, the model has " +
+                       std::to_string(problem.model->parameter_count()));
+  }
+  const internal::DesignNlp nlp(problem, "/spec");
+  return internal::Solve(nlp, backend, options, start, ctx);
+}
+
+}  // namespace modeshaper::optimize

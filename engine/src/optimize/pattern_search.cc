@@ -1,0 +1,173 @@
+// Pattern search (generalised pattern search / MADS-style) for an Nlp with bounds and general
+// constraints. Variables are scaled to their bound width (MATLAB's ScaleMesh); poll points
+// outside the box are moved onto it (bounds are never violated); the general constraints are
+// handled by the extreme barrier (infeasible = +inf, with a phase one from an infeasible start)
+// or the progressive barrier of Audet & Dennis (2009), with violation h = sum of squares.
+#include <cmath>
+#include <random>
+
+#include "optimize/backends.h"
+
+namespace modeshaper::optimize::internal {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Candidate {
+  Eigen::VectorXd x;
+  double f = kInf, h = kInf;
+  bool ok = false;
+};
+
+// 2n positive spanning set: +-e_i, or +-columns of a random Householder reflection (an
+// orthonormal basis, OrthoMADS-style).
+Eigen::MatrixXd PollDirections(int n, PatternSearchOptions::Poll poll, std::mt19937_64* rng) {
+  Eigen::MatrixXd basis = Eigen::MatrixXd::Identity(n, n);
+  if (poll == PatternSearchOptions::Poll::kMadsOrthogonal) {
+    std::normal_distribution<double> normal;
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) v(i) = normal(*rng);
+    basis -= 2.0 * v * v.transpose() / v.squaredNorm();
+  }
+  Eigen::MatrixXd d(n, 2 * n);
+  d << basis, -basis;
+  return d;
+}
+
+class Search {
+ public:
+  Search(const Nlp& nlp, int max_evals) : nlp_(nlp), max_evals_(max_evals) {}
+
+  Candidate Evaluate(const Eigen::VectorXd& x) {
+    Candidate c;
+    c.x = x;
+    ++evaluations_;
+    NlpPoint p;
+    if (!nlp_.Evaluate(x, false, &p)) return c;
+    c.ok = true;
+    c.f = p.f;
+    c.h = Violation(nlp_, x, p.c);
+    return c;
+  }
+
+  bool Exhausted() const { return evaluations_ >= max_evals_; }
+  int evaluations() const { return evaluations_; }
+
+  // Snaps a poll point onto the box.
+  Eigen::VectorXd Poll(const Eigen::VectorXd& center, const Eigen::VectorXd& dir, double mesh) const {
+    Eigen::VectorXd x = center + mesh * dir.cwiseProduct(nlp_.scale());
+    return x.cwiseMax(nlp_.lower()).cwiseMin(nlp_.upper());
+  }
+
+ private:
+  const Nlp& nlp_;
+  int max_evals_;
+  int evaluations_ = 0;
+};
+
+class PatternSearch : public Backend {
+ public:
+  BackendKind kind() const override { return BackendKind::kPatternSearch; }
+  Capabilities capabilities() const override { return {false, true}; }
+
+ protected:
+  void DoSolve(const Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options, const JobContext& ctx,
+               SolverResult* result) const override {
+    const PatternSearchOptions& o = options.pattern;
+    const int n = nlp.variables();
+    const int max_evals = o.max_evaluations > 0 ? o.max_evaluations : 2000 * n;
+    const int max_iter = o.max_iterations > 0 ? o.max_iterations : 100 * n;
+    StopWatch watch(ctx, options.time_limit_s);
+    Search s(nlp, max_evals);
+    std::mt19937_64 rng(o.seed);
+    const bool progressive = o.barrier == PatternSearchOptions::Barrier::kProgressive;
+
+    Candidate start = s.Evaluate(x0.cwiseMax(nlp.lower()).cwiseMin(nlp.upper()));
+    PatternSearchDetails details;
+    // Incumbents: best feasible, and (progressive barrier, or phase one) best infeasible.
+    Candidate feasible, infeasible;
+    if (start.ok && start.h == 0) feasible = start;
+    else infeasible = start;
+    bool phase_one = !progressive && !(start.ok && start.h == 0);
+    details.phase_one = phase_one;
+    double h_max = start.ok ? start.h : kInf;
+
+    double mesh = o.initial_mesh;
+    int iter = 0;
+    int last_success = -1;
+    SolveStatus status = SolveStatus::kNotSet;
+    Eigen::MatrixXd dirs = PollDirections(n, o.poll, &rng);
+    while (true) {
+      if (mesh < o.mesh_tolerance) { status = SolveStatus::kConverged; result->raw_status = "mesh_tolerance"; break; }
+      if (watch.ShouldStop()) { status = watch.StopStatus(); result->raw_status = "stopped"; break; }
+      if (s.Exhausted()) { status = SolveStatus::kIterationLimit; result->raw_status = "max_evaluations"; break; }
+      if (iter >= max_iter) { status = SolveStatus::kIterationLimit; result->raw_status = "max_iterations"; break; }
+      ++iter;
+      if (o.poll == PatternSearchOptions::Poll::kMadsOrthogonal) dirs = PollDirections(n, o.poll, &rng);
+      // Poll centre: phase one polls the least violation; the progressive barrier polls the
+      // infeasible incumbent when it is better in f than the feasible one (its primary centre).
+      bool from_feasible = feasible.ok;
+      if (phase_one) from_feasible = false;
+      else if (progressive && feasible.ok && infeasible.ok) from_feasible = feasible.f <= infeasible.f;
+      const Candidate& center = from_feasible ? feasible : infeasible;
+      if (!center.ok) { status = SolveStatus::kDiverged; result->raw_status = "start_not_evaluable"; break; }
+      bool success = false, improving = false;
+      for (int k = 0; k < 2 * n && !s.Exhausted(); ++k) {
+        // The last successful direction is polled first (MATLAB's "Success" order).
+        const int col = last_success >= 0 ? (k == 0 ? last_success : (k <= last_success ? k - 1 : k)) : k;
+        const Eigen::VectorXd x = s.Poll(center.x, dirs.col(col), mesh);
+        if (x == center.x) continue;
+        Candidate c = s.Evaluate(x);
+        if (!c.ok) continue;
+        bool better = false;
+        if (phase_one) {
+          if (c.h < infeasible.h) {
+            infeasible = c;
+            better = true;
+            if (c.h == 0) { feasible = c; phase_one = false; }
+          }
+        } else if (c.h == 0) {
+          if (!feasible.ok || c.f < feasible.f) { feasible = c; better = true; }
+        } else if (progressive && c.h <= h_max) {
+          // Dominates the infeasible incumbent, or at least lowers its violation.
+          if (!infeasible.ok || (c.h <= infeasible.h && c.f <= infeasible.f && (c.h < infeasible.h || c.f < infeasible.f))) {
+            infeasible = c;
+            better = true;
+          } else if (c.h < infeasible.h) {
+            infeasible = c;
+            improving = true;
+          }
+        }
+        if (better) {
+          success = true;
+          last_success = col;
+          if (o.opportunistic) break;
+        }
+      }
+      if (progressive && infeasible.ok) h_max = std::min(h_max, infeasible.h);
+      if (success) {
+        ++details.successful_polls;
+        mesh = std::min(mesh * o.expansion, 1.0);
+      } else if (!improving) {
+        mesh *= o.contraction;
+        last_success = -1;
+      }
+    }
+    const Candidate& best = feasible.ok ? feasible : infeasible;
+    result->status = status;
+    if (!feasible.ok && status == SolveStatus::kConverged) result->status = SolveStatus::kInfeasible;
+    result->x = best.ok ? best.x : x0;
+    result->f = best.f;
+    result->violation = best.h;
+    result->evaluations = s.evaluations();
+    result->iterations = iter;
+    details.final_mesh = mesh;
+    result->details = details;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> MakePatternSearch() { return std::make_unique<PatternSearch>(); }
+
+}  // namespace modeshaper::optimize::internal

@@ -1,0 +1,32 @@
+#pragma once
+// The eigenstate residual R = A~X - X Lambda (eq. 29 / 90 / 91), its norms (appendix B), and
+// the eigen-decomposition pieces the formulations share.
+#include <Eigen/Dense>
+
+#include "modeshaper/optimize/problem.h"
+
+namespace modeshaper::optimize::internal {
+
+// X~ (N x m) and Lambda~ (diagonal, m) of the targets.
+struct TargetMatrices {
+  Eigen::MatrixXcd x;
+  Eigen::VectorXcd lambda;
+};
+TargetMatrices Targets(const OptimizeProblem& p);
+
+Eigen::MatrixXcd Residual(const Eigen::MatrixXd& a, const Eigen::MatrixXcd& x, const Eigen::VectorXcd& lambda);
+double MatrixNorm(const Eigen::MatrixXcd& r, Norm norm);
+// For f = norm(R)^2 / 2: G with df = Re sum conj(G) .* dR (Frobenius: R; 2: sigma u v^H).
+Eigen::MatrixXcd HalfSquareGradient(const Eigen::MatrixXcd& r, Norm norm);
+// df/dA~ (N x N, real) for dR = dA~ X.
+Eigen::MatrixXd GradientInA(const Eigen::MatrixXcd& g, const Eigen::MatrixXcd& x);
+
+// Splits computed eigenvalues into the specified ones (paired with the targets by optimal
+// assignment) and the rest, the latter ordered by descending real part.
+struct EigenSplit {
+  std::vector<int> specified;    // specified[k]: index into eigenvalues paired with target k
+  std::vector<int> unspecified;  // descending real part
+};
+EigenSplit SplitEigenvalues(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& eigenvalues);
+
+}  // namespace modeshaper::optimize::internal

@@ -1,0 +1,97 @@
+// Strict and relaxed formulations: exact first derivatives against central differences.
+#include <gtest/gtest.h>
+
+#include "optimize/formulation.h"
+#include "optimize_fixtures.h"
+
+namespace modeshaper::optimize {
+namespace {
+
+using testing::PendulumSpec;
+using testing::Read;
+
+// Central differences of f and c along each variable, relative to the point's scale.
+void ExpectDerivativesMatch(const internal::DesignNlp& nlp, const Eigen::VectorXd& x, double tol) {
+  NlpPoint p;
+  ASSERT_TRUE(nlp.Evaluate(x, true, &p));
+  for (int i = 0; i < nlp.variables(); ++i) {
+    // Two step sizes, relative to the variable's magnitude: inertia's tight range is only
+    // 0.001 wide, and f ~ 500 makes round-off dominate a step scaled to that width.
+    double f_err = 1e300;
+    Eigen::VectorXd c_err = Eigen::VectorXd::Constant(nlp.constraints(), 1e300);
+    for (double rel : {1e-5, 1e-6}) {
+      const double h = rel * std::max(nlp.scale()(i), std::abs(x(i)));
+      Eigen::VectorXd xp = x, xm = x;
+      xp(i) += h;
+      xm(i) -= h;
+      NlpPoint a, b;
+      ASSERT_TRUE(nlp.Evaluate(xp, false, &a));
+      ASSERT_TRUE(nlp.Evaluate(xm, false, &b));
+      const double fd = (a.f - b.f) / (2 * h);
+      f_err = std::min(f_err, std::abs(p.grad(i) - fd) / std::max(1.0, std::abs(fd)));
+      for (int k = 0; k < nlp.constraints(); ++k) {
+        const double cd = (a.c(k) - b.c(k)) / (2 * h);
+        c_err(k) = std::min(c_err(k), std::abs(p.jac(k, i) - cd) / std::max(1.0, std::abs(cd)));
+      }
+    }
+    EXPECT_LT(f_err, tol) << "df/dx" << i;
+    for (int k = 0; k < nlp.constraints(); ++k) EXPECT_LT(c_err(k), tol) << "dc" << k << "/dx" << i;
+  }
+}
+
+class FormulationGradients : public ::testing::TestWithParam<std::tuple<std::string, std::string, std::string>> {};
+
+TEST_P(FormulationGradients, MatchCentralDifferences) {
+  const auto& [formulation, norm, actuated] = GetParam();
+  Json spec = PendulumSpec(actuated, "tight", formulation);
+  spec["norm"] = norm;
+  OptimizeSpec s = Read(spec);
+  internal::DesignNlp nlp(s.problem, "/spec");
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 7, trial));
+    ExpectDerivativesMatch(nlp, x, 2e-5);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Pendulum, FormulationGradients,
+                         ::testing::Combine(::testing::Values("strict", "relaxed"), ::testing::Values("frobenius", "two"),
+                                            ::testing::Values("[1,2]", "[1,2,3]")));
+
+TEST(StrictFormulation, HasOneConstraintPerUnspecifiedEigenvalue) {
+  OptimizeSpec s = Read(PendulumSpec());
+  internal::DesignNlp nlp(s.problem, "/spec");
+  EXPECT_EQ(nlp.variables(), 12 + 12);  // M, l, I, k per link + a 2 x 6 gain matrix
+  EXPECT_EQ(nlp.constraints(), 4);
+  NlpPoint p;
+  const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 1, 0));
+  ASSERT_TRUE(nlp.Evaluate(x, false, &p));
+  for (int k = 1; k < 4; ++k) EXPECT_GE(p.c(k - 1), p.c(k));  // descending real parts
+}
+
+TEST(RelaxedFormulation, StartsItsFreeEigenstatesFromTheModel) {
+  OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", "relaxed"));
+  internal::DesignNlp nlp(s.problem, "/spec");
+  EXPECT_EQ(nlp.variables(), 24 + 4 * (1 + 6));
+  EXPECT_EQ(nlp.constraints(), 0);
+  const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 1, 0));
+  for (int k = 0; k < 4; ++k) EXPECT_LE(x(24 + k), -0.4);
+  EXPECT_TRUE(((x.array() >= nlp.lower().array()) && (x.array() <= nlp.upper().array())).all());
+}
+
+TEST(DesignMap, EliminatesAffineEqualities) {
+  // a21 + a22 = -5 ties the two free entries: one reduced variable, one linear constraint.
+  Json spec = Json::parse(R"({"model": {"type": "affine", "a0": {"rows": 2, "cols": 2, "data": [0, 1, 0, 0]},
+      "free": [[2, 1], [2, 2]], "equalities": [{"terms": [[2, 1, 1], [2, 2, 1]], "rhs": -5}]},
+      "targets": [{"eigenvalue": [-1, 0], "eigenvector": [[1, 0], [-1, 0]]}], "phi": -2,
+      "bounds": {"groups": {"entry": [-10, 10]}}})");
+  OptimizeSpec s = Read(spec);
+  internal::DesignNlp nlp(s.problem, "/spec");
+  EXPECT_EQ(nlp.variables(), 1);
+  EXPECT_EQ(nlp.constraints(), 1 + 1);
+  const Eigen::VectorXd full = nlp.ToParameters(Eigen::VectorXd::Constant(1, 3.0));
+  EXPECT_NEAR(full.sum(), -5, 1e-12);
+  ExpectDerivativesMatch(nlp, Eigen::VectorXd::Constant(1, -1.5), 1e-5);
+}
+
+}  // namespace
+}  // namespace modeshaper::optimize
