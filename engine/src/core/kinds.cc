@@ -3,7 +3,7 @@
 namespace modeshaper::internal {
 
 std::vector<JobKind> BuiltinKinds() {
-  return {SpecifyKind(), SimulateKind(), FactorizeKind(), RealizeKind()};
+  return {SpecifyKind(), SimulateKind(), FactorizeKind(), RealizeKind(), OptimizeKind()};
 }
 
 }  // namespace modeshaper::internal

@@ -8,6 +8,7 @@ namespace modeshaper::internal {
 
 JobKind SpecifyKind();
 JobKind SimulateKind();
+JobKind OptimizeKind();
 JobKind FactorizeKind();
 JobKind RealizeKind();
 
