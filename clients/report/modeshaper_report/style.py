@@ -97,7 +97,7 @@ def save(fig, outdir, name, title, caption=""):
     return Figure(name, title, caption, int(w * DPI), int(h * DPI))
 
 
-def legend_once(fig, axes, ncol=4):
+def legend_once(fig, axes, ncol=4, order=None):
     """One legend for a panel grid, above the top panel, with every label any panel uses (the
     constrained layout makes room for it)."""
     del fig
@@ -105,8 +105,9 @@ def legend_once(fig, axes, ncol=4):
     for ax in axes.flat:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             seen.setdefault(lab, h)
+    labels = [lab for lab in (order or []) if lab in seen] + [lab for lab in seen if lab not in (order or [])]
     if seen:
-        axes.flat[0].legend(list(seen.values()), list(seen), loc="lower right", bbox_to_anchor=(1.0, 1.0),
+        axes.flat[0].legend([seen[lab] for lab in labels], labels, loc="lower right", bbox_to_anchor=(1.0, 1.0),
                             ncol=ncol, frameon=False, borderaxespad=0.2)
 
 

@@ -175,7 +175,7 @@ def comparison_figures(outdir, prefix, labels, window, curves, title, caption):
             ax.set_ylabel(labels[i].axis)
         axes[-1, 0].set_xlabel(TIME_LABEL)
         axes[-1, 0].set_xlim(window[0], window[1])
-        style.legend_once(fig, axes)
+        style.legend_once(fig, axes, order=[c[0] for c in curves])
         name = prefix if len(groups) == 1 else f"{prefix}_{g + 1}"
         part = "" if len(groups) == 1 else f" ({g + 1}/{len(groups)})"
         figs.append(style.save(fig, outdir, name, title + part, caption))
