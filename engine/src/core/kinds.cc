@@ -3,7 +3,7 @@
 namespace modeshaper::internal {
 
 std::vector<JobKind> BuiltinKinds() {
-  return {SpecifyKind(), SimulateKind(), FactorizeKind(), RealizeKind(), OptimizeKind()};
+  return {SpecifyKind(), SimulateKind(), FactorizeKind(), RealizeKind(), OptimizeKind(), InverseDynamicsKind()};
 }
 
 }  // namespace modeshaper::internal

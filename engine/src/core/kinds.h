@@ -11,6 +11,7 @@ JobKind SimulateKind();
 JobKind OptimizeKind();
 JobKind FactorizeKind();
 JobKind RealizeKind();
+JobKind InverseDynamicsKind();
 
 std::vector<JobKind> BuiltinKinds();
 
