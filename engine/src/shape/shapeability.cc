@@ -88,6 +88,7 @@ std::vector<int> WithinRowRanks(const internal::BalancedBasis& bb, const std::ve
   std::vector<Eigen::Index> nonpivot;
   for (Eigen::Index j = 0; j < g.cols(); ++j)
     if (bb.pivot_row(static_cast<int>(j)) < 0) nonpivot.push_back(j);
+  const double scale = std::max(1.0, g.size() > 0 ? g.cwiseAbs().maxCoeff() : 0.0);
   std::vector<int> out(static_cast<std::size_t>(rows), 0);
   for (int i = 0; i < rows; ++i) {
     const auto& k = owned[static_cast<std::size_t>(i)];
@@ -98,11 +99,12 @@ std::vector<int> WithinRowRanks(const internal::BalancedBasis& bb, const std::ve
     Eigen::MatrixXd sub(static_cast<Eigen::Index>(k.size()), static_cast<Eigen::Index>(cols.size()));
     for (std::size_t a = 0; a < k.size(); ++a)
       for (std::size_t b = 0; b < cols.size(); ++b) sub(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = g(k[a], cols[b]);
+    // Absolute threshold: a block that should vanish holds only rounding noise, which a
+    // threshold relative to its own largest entry would count as rank.
     int rank = 0;
     if (sub.cols() > 0) {
-      Eigen::FullPivLU<Eigen::MatrixXd> lu(sub);
-      lu.setThreshold(tol);
-      rank = static_cast<int>(lu.rank());
+      const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(sub).singularValues();
+      while (rank < sv.size() && sv(rank) > tol * scale) ++rank;
     }
     out[static_cast<std::size_t>(i)] = static_cast<int>(k.size()) - rank;
   }
