@@ -12,6 +12,7 @@ JobKind OptimizeKind();
 JobKind FactorizeKind();
 JobKind RealizeKind();
 JobKind InverseDynamicsKind();
+JobKind ShapeabilityKind();
 
 std::vector<JobKind> BuiltinKinds();
 
