@@ -1,1 +1,3 @@
+add_subdirectory(sdk)
 add_subdirectory(cli)
+add_subdirectory(report)

@@ -9,10 +9,11 @@ set(MS_IDL ${CMAKE_CURRENT_SOURCE_DIR}/modeshaper_bus.idl)
 set(MS_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(MS_IDL_GENERATED
   ${MS_IDL_OUT}/modeshaper_bus.h ${MS_IDL_OUT}/modeshaper_bus.cxx
-  ${MS_IDL_OUT}/modeshaper_busPubSubTypes.h ${MS_IDL_OUT}/modeshaper_busPubSubTypes.cxx)
+  ${MS_IDL_OUT}/modeshaper_busPubSubTypes.h ${MS_IDL_OUT}/modeshaper_busPubSubTypes.cxx
+  ${MS_IDL_OUT}/modeshaper_busTypeObject.h ${MS_IDL_OUT}/modeshaper_busTypeObject.cxx)
 add_custom_command(OUTPUT ${MS_IDL_GENERATED}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${MS_IDL_OUT}
-  COMMAND ${FASTDDSGEN} -replace -d ${MS_IDL_OUT} ${MS_IDL}
+  COMMAND ${FASTDDSGEN} -replace -typeobject -d ${MS_IDL_OUT} ${MS_IDL}
   DEPENDS ${MS_IDL}
   COMMENT "fastddsgen modeshaper_bus.idl"
   VERBATIM)
@@ -26,6 +27,7 @@ add_library(modeshaper_bus_idl STATIC ${MS_IDL_GENERATED})
 target_include_directories(modeshaper_bus_idl PUBLIC ${MS_IDL_OUT})
 target_link_libraries(modeshaper_bus_idl PUBLIC fastcdr fastrtps)
 
+# -typeobject: content filters (DDS-SQL on target / client_id) need the types' TypeObjects.
 # The glue gets the project's warning set; the generated code above is not ours to warn about.
 add_library(modeshaper_bus_types STATIC cpp/bus_common.cc ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cc)
 target_include_directories(modeshaper_bus_types PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp)

@@ -2,3 +2,7 @@
 # host (modeshaperd) is built by cargo and links the shim from this build tree.
 add_subdirectory(bus)
 add_subdirectory(plant)
+
+# Benchmarks of the service against a bare Fast DDS request/reply pair (service/bench/run.sh).
+add_executable(service_bench bench/service_bench.cc)
+target_link_libraries(service_bench PRIVATE modeshaper_sdk modeshaper_bus_types modeshaper_warnings)

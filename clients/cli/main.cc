@@ -2,7 +2,9 @@
 //   modeshaper run JOB.json|- [--out FILE] [--compact] [--progress]   run in-process
 //   modeshaper validate JOB.json|-                                     check a job, no numerics
 //   modeshaper summary RESULT.json|-                                   brief report of a result
+//   modeshaper report RESULT.json --out DIR [--job JOB.json]          figures + HTML page
 //   modeshaper kinds | version
+//   modeshaper submit | status | cancel | servers | watch | plant   over DDS (remote.cc)
 // Exit codes: 0 ok, 1 job failed (typed error JSON written), 2 usage or I/O error.
 #include <cstdio>
 #include <fstream>
@@ -14,6 +16,8 @@
 
 #include "modeshaper/job.h"
 #include "modeshaper/version.h"
+#include "remote.h"
+#include "report_command.h"
 #include "summary.h"
 
 namespace {
@@ -24,8 +28,10 @@ void Usage() {
   std::cerr << "usage: modeshaper run JOB.json|- [--out FILE] [--compact] [--progress]\n"
                "       modeshaper validate JOB.json|-\n"
                "       modeshaper summary RESULT.json|-\n"
+               "       modeshaper report RESULT.json --out DIR [--job JOB.json]\n"
                "       modeshaper kinds\n"
                "       modeshaper version\n";
+  modeshaper::cli::RemoteUsage();
 }
 
 bool ReadAll(const std::string& path, std::string* text) {
@@ -108,6 +114,7 @@ int main(int argc, char** argv) {
   if (cmd == "run") return Run(args, false);
   if (cmd == "validate") return Run(args, true);
   if (cmd == "summary") return modeshaper::cli::Summary(args);
+  if (cmd == "report") return modeshaper::cli::Report(args, argv[0]);
   if (cmd == "version") {
     std::cout << MODESHAPER_VERSION << "\n";
     return kOk;
@@ -116,6 +123,7 @@ int main(int argc, char** argv) {
     for (const auto& k : modeshaper::JobKinds()) std::cout << k.name << "\t" << k.summary << "\n";
     return kOk;
   }
+  if (const int rc = modeshaper::cli::RunRemote(cmd, args); rc >= 0) return rc;
   Usage();
   return kUsage;
 }

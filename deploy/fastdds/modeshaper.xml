@@ -65,8 +65,8 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>4096</max_samples>
-          <max_instances>4096</max_instances>
+          <max_samples>8192</max_samples>
+          <max_instances>512</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
@@ -83,7 +83,7 @@
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
           <max_samples>16384</max_samples>
-          <max_instances>16384</max_instances>
+          <max_instances>1024</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>

@@ -8,6 +8,8 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include "modeshaper_busTypeObject.h"
+
 namespace modeshaper::bus {
 namespace fdds = eprosima::fastdds::dds;
 
@@ -16,6 +18,8 @@ bool LoadProfiles(const std::string& path, std::string* why) {
   static bool loaded = false;
   std::lock_guard<std::mutex> lock(mu);
   if (loaded) return true;
+  // The TypeObjects let Fast DDS evaluate content filters on our types' fields.
+  registermodeshaper_busTypes();
   std::string file = path;
   if (file.empty()) {
     if (const char* env = std::getenv(kProfilesEnv); env != nullptr && *env != '\0') file = env;

@@ -21,4 +21,9 @@ fn main() {
     println!("cargo:rustc-link-search=native={}", lib_dir.display());
     println!("cargo:rustc-link-lib=dylib=modeshaper_bus");
     println!("cargo:rustc-link-arg=-Wl,-rpath,{}", lib_dir.display());
+    // A dependency's link-arg does not reach this binary: add the engine's library folder too
+    // (published by modeshaper-engine's build script as `links` metadata).
+    if let Ok(engine_dir) = env::var("DEP_MODESHAPER_C_LIB_DIR") {
+        println!("cargo:rustc-link-arg=-Wl,-rpath,{engine_dir}");
+    }
 }

@@ -1,0 +1,5 @@
+# C++ client SDK over Fast DDS (issue 6).
+add_library(modeshaper_sdk STATIC src/client.cc src/plant.cc src/spec.cc)
+target_include_directories(modeshaper_sdk PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(modeshaper_sdk PUBLIC nlohmann_json::nlohmann_json PRIVATE modeshaper_bus_types
+  modeshaper_warnings)

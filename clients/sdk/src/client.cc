@@ -1,0 +1,520 @@
+// The SDK's DDS side: request and control writers, status / result / server-info readers.
+#include "modeshaper/sdk/client.h"
+
+#include <algorithm>
+#include <condition_variable>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#include <unistd.h>
+
+#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/Guid.h>
+#include <fastdds/rtps/common/InstanceHandle.h>
+#include <nlohmann/json.hpp>
+
+#include "bus_common.h"
+#include "modeshaper_busPubSubTypes.h"
+
+namespace modeshaper::sdk {
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+using Clock = std::chrono::steady_clock;
+
+std::string ToHex(const JobId& id) { return bus::JobIdHex(id); }
+std::optional<JobId> ParseJobId(const std::string& hex) {
+  JobId id{};
+  if (!bus::ParseJobId(hex, &id)) return std::nullopt;
+  return id;
+}
+JobId NewJobId() { return bus::RandomJobId(); }
+
+const char* ToString(JobState s) {
+  switch (s) {
+    case JobState::kUnset: return "unset";
+    case JobState::kQueued: return "queued";
+    case JobState::kRunning: return "running";
+    case JobState::kSucceeded: return "succeeded";
+    case JobState::kFailed: return "failed";
+    case JobState::kCancelled: return "cancelled";
+    case JobState::kTimedOut: return "timed_out";
+    case JobState::kRejected: return "rejected";
+  }
+  return "unset";
+}
+
+bool IsFinal(JobState s) { return s != JobState::kUnset && s != JobState::kQueued && s != JobState::kRunning; }
+
+bool ServerInfo::Serves(const std::string& kind) const {
+  return std::find(kinds.begin(), kinds.end(), kind) != kinds.end();
+}
+
+double ServerInfo::Load() const { return (queued + running) / static_cast<double>(std::max<std::uint32_t>(workers, 1)); }
+
+namespace {
+
+using Prefix = std::array<std::uint8_t, 12>;
+
+Prefix PrefixOf(const rtps::GUID_t& guid) {
+  Prefix p{};
+  std::copy(std::begin(guid.guidPrefix.value), std::end(guid.guidPrefix.value), p.begin());
+  return p;
+}
+
+Outcome LocalError(const JobId& id, const std::string& code, const std::string& path, const std::string& message) {
+  Outcome o;
+  o.job_id = id;
+  o.state = JobState::kRejected;
+  o.error_code = code;
+  o.error_path = path;
+  o.error_message = message;
+  return o;
+}
+
+Outcome FromSample(const bus::JobResult& r) {
+  Outcome o;
+  std::copy(r.job_id().begin(), r.job_id().end(), o.job_id.begin());
+  o.ok = r.outcome() == bus::OUTCOME_OK;
+  o.state = o.ok ? JobState::kSucceeded : JobState::kFailed;
+  if (!o.ok) {
+    if (r.error_code() == "cancelled") o.state = JobState::kCancelled;
+    else if (r.error_code() == "timed_out") o.state = JobState::kTimedOut;
+    else if (r.result_json().empty()) o.state = JobState::kRejected;
+  }
+  o.error_code = r.error_code();
+  o.error_message = r.error_message();
+  o.error_path = r.error_path();
+  o.result_json = r.result_json();
+  o.server_id = r.server_id();
+  o.wall_time_s = r.wall_time_s();
+  o.from_store = r.from_store();
+  return o;
+}
+
+Status FromSample(const bus::JobStatus& s) {
+  Status st;
+  st.state = static_cast<JobState>(static_cast<int>(s.state()));
+  st.progress = s.progress();
+  st.stage = s.stage();
+  st.message = s.message();
+  st.server_id = s.server_id();
+  return st;
+}
+
+std::string DefaultClientId() {
+  const char* user = std::getenv("USER");
+  char host[256] = {0};
+  gethostname(host, sizeof(host) - 1);
+  return std::string(user ? user : "user") + "@" + host + ":" + std::to_string(getpid());
+}
+
+}  // namespace
+
+struct Job::Pending {
+  std::mutex mu;
+  std::promise<Outcome> promise;
+  bool done = false;
+  Status status;
+  ProgressFn progress;
+};
+
+struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterListener {
+  ClientOptions options;
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::DataWriter* request_writer = nullptr;
+  fdds::DataWriter* control_writer = nullptr;
+  fdds::DataReader* status_reader = nullptr;
+  fdds::DataReader* result_reader = nullptr;
+  fdds::DataReader* info_reader = nullptr;
+
+  mutable std::mutex mu;
+  mutable std::condition_variable cv;
+  std::map<JobId, std::weak_ptr<Job::Pending>> pending;
+  struct Server {
+    ServerInfo info;
+    Prefix prefix{};
+    bool alive = false;
+  };
+  std::map<std::string, Server> servers;
+  std::multiset<Prefix> matched_request_readers;  // by participant
+
+  ~Impl() override {
+    if (participant != nullptr) {
+      for (auto* r : {status_reader, result_reader, info_reader}) {
+        if (r) r->set_listener(nullptr);
+      }
+      bus::DeleteParticipant(participant);
+    }
+  }
+
+  void Open() {
+    std::string why;
+    if (!bus::LoadProfiles(options.profiles, &why)) throw std::runtime_error(why);
+    participant = bus::CreateParticipant(bus::ResolveDomain(options.domain), "modeshaper-sdk:" + options.client_id, &why);
+    if (participant == nullptr) throw std::runtime_error(why);
+    auto topic = [&](const char* name, fdds::TopicDataType* t) {
+      fdds::TypeSupport ts(t);
+      ts.register_type(participant);
+      fdds::Topic* created = participant->create_topic(name, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      if (created == nullptr) throw std::runtime_error(std::string("cannot create topic ") + name);
+      return created;
+    };
+    fdds::Topic* request = topic(bus::kRequestTopic, new bus::JobRequestPubSubType());
+    fdds::Topic* control = topic(bus::kControlTopic, new bus::JobControlPubSubType());
+    fdds::Topic* status = topic(bus::kStatusTopic, new bus::JobStatusPubSubType());
+    fdds::Topic* result = topic(bus::kResultTopic, new bus::JobResultPubSubType());
+    fdds::Topic* info = topic(bus::kServerInfoTopic, new bus::ServerInfoPubSubType());
+    fdds::TopicDescription* status_src = status;
+    fdds::TopicDescription* result_src = result;
+    if (options.only_own_jobs) {
+      const std::vector<std::string> params{bus::SqlLiteral(options.client_id)};
+      const std::string suffix = "/" + bus::JobIdHex(bus::RandomJobId());
+      status_src = participant->create_contentfilteredtopic(std::string(bus::kStatusTopic) + suffix, status,
+                                                            "client_id = %0", params);
+      result_src = participant->create_contentfilteredtopic(std::string(bus::kResultTopic) + suffix, result,
+                                                            "client_id = %0", params);
+      if (!status_src || !result_src) throw std::runtime_error("cannot create the client_id content filters");
+    }
+    auto* pub = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    auto* sub = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    if (!pub || !sub) throw std::runtime_error("cannot create publisher / subscriber");
+    // Readers first: a result must never arrive before someone listens for it.
+    status_reader = sub->create_datareader_with_profile(status_src, bus::kStateReaderProfile, this);
+    result_reader = sub->create_datareader_with_profile(result_src, bus::kStateReaderProfile, this);
+    info_reader = sub->create_datareader_with_profile(info, bus::kServerInfoReaderProfile, this);
+    request_writer = pub->create_datawriter_with_profile(request, bus::kRequestWriterProfile, this);
+    control_writer = pub->create_datawriter_with_profile(control, bus::kRequestWriterProfile);
+    if (!status_reader || !result_reader || !info_reader || !request_writer || !control_writer) {
+      throw std::runtime_error("cannot create the SDK's readers and writers (check the Fast DDS profiles)");
+    }
+  }
+
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& st) override {
+    const rtps::GUID_t guid = rtps::iHandle2GUID(st.last_subscription_handle);
+    std::lock_guard<std::mutex> lock(mu);
+    if (st.current_count_change > 0) {
+      matched_request_readers.insert(PrefixOf(guid));
+    } else if (st.current_count_change < 0) {
+      auto it = matched_request_readers.find(PrefixOf(guid));
+      if (it != matched_request_readers.end()) matched_request_readers.erase(it);
+    }
+    cv.notify_all();
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    if (reader == result_reader) return OnResults();
+    if (reader == status_reader) return OnStatuses();
+    if (reader == info_reader) return OnServerInfo();
+  }
+
+  std::shared_ptr<Job::Pending> Find(const bus::JobId& key) {
+    JobId id;
+    std::copy(key.begin(), key.end(), id.begin());
+    std::lock_guard<std::mutex> lock(mu);
+    auto it = pending.find(id);
+    return it == pending.end() ? nullptr : it->second.lock();
+  }
+
+  void OnResults() {
+    bus::JobResult r;
+    fdds::SampleInfo info;
+    // read (not take): results stay in the reader's keyed history for Lookup.
+    while (result_reader->read_next_sample(&r, &info) == ReturnCode::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      auto p = Find(r.job_id());
+      if (!p) continue;
+      std::lock_guard<std::mutex> lock(p->mu);
+      if (p->done) continue;
+      p->done = true;
+      Outcome o = FromSample(r);
+      p->status.state = o.state;
+      p->promise.set_value(std::move(o));
+    }
+  }
+
+  void OnStatuses() {
+    bus::JobStatus s;
+    fdds::SampleInfo info;
+    while (status_reader->read_next_sample(&s, &info) == ReturnCode::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      auto p = Find(s.job_id());
+      if (!p) continue;
+      Status st = FromSample(s);
+      ProgressFn cb;
+      {
+        std::lock_guard<std::mutex> lock(p->mu);
+        if (p->done && !IsFinal(st.state)) continue;
+        p->status = st;
+        cb = p->progress;
+      }
+      if (cb) cb(st);
+    }
+  }
+
+  void OnServerInfo() {
+    bus::ServerInfo s;
+    fdds::SampleInfo info;
+    while (info_reader->take_next_sample(&s, &info) == ReturnCode::RETCODE_OK) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!info.valid_data) {
+        // The instance lost its writer (liveliness or dispose): that server is gone.
+        for (auto& [id, srv] : servers) {
+          bus::ServerInfo key;
+          key.server_id(id);
+          if (info_reader->lookup_instance(&key) == info.instance_handle) srv.alive = false;
+        }
+        cv.notify_all();
+        continue;
+      }
+      Server& srv = servers[s.server_id()];
+      srv.alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
+      srv.prefix = PrefixOf(info.sample_identity.writer_guid());
+      ServerInfo& si = srv.info;
+      si.server_id = s.server_id();
+      si.version = s.version();
+      si.engine_version = s.engine_version();
+      si.kinds.clear();
+      std::string k;
+      for (char c : s.kinds() + ",") {
+        if (c == ',') {
+          if (!k.empty()) si.kinds.push_back(k);
+          k.clear();
+        } else {
+          k.push_back(c);
+        }
+      }
+      si.workers = s.workers();
+      si.queue_capacity = s.queue_capacity();
+      si.queued = s.queued();
+      si.running = s.running();
+      si.completed = s.completed();
+      si.max_request_bytes = s.max_request_bytes();
+      cv.notify_all();
+    }
+  }
+
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& st) override {
+    if (st.not_alive_count_change <= 0) return;
+    const rtps::GUID_t guid = rtps::iHandle2GUID(st.last_publication_handle);
+    std::lock_guard<std::mutex> lock(mu);
+    for (auto& [id, srv] : servers) {
+      if (srv.prefix == PrefixOf(guid)) srv.alive = false;
+    }
+    cv.notify_all();
+  }
+
+  // A live server with `id`, whose request reader the request writer has matched.
+  bool Reachable(const std::string& id) const {
+    auto it = servers.find(id);
+    return it != servers.end() && it->second.alive && matched_request_readers.count(it->second.prefix) > 0;
+  }
+};
+
+Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>()) {
+  if (options.client_id.empty()) options.client_id = DefaultClientId();
+  impl_->options = std::move(options);
+  impl_->Open();
+}
+
+Client::~Client() = default;
+
+const std::string& Client::client_id() const { return impl_->options.client_id; }
+
+std::vector<ServerInfo> Client::Servers() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<ServerInfo> out;
+  for (const auto& [id, srv] : impl_->servers) {
+    if (srv.alive) out.push_back(srv.info);
+  }
+  return out;
+}
+
+bool Client::WaitForServers(std::size_t count, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(impl_->mu);
+  return impl_->cv.wait_for(lock, timeout, [&] {
+    std::size_t n = 0;
+    for (const auto& [id, srv] : impl_->servers) n += impl_->Reachable(id) ? 1 : 0;
+    return n >= count;
+  });
+}
+
+Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
+  Job job;
+  job.client_ = this;
+  job.id_ = options.job_id.value_or(NewJobId());
+  job.pending_ = std::make_shared<Job::Pending>();
+  job.pending_->progress = options.progress;
+  job.future_ = job.pending_->promise.get_future().share();
+  auto fail = [&](const std::string& code, const std::string& path, const std::string& msg) {
+    job.pending_->done = true;
+    job.pending_->promise.set_value(LocalError(job.id_, code, path, msg));
+    return job;
+  };
+  const nlohmann::json parsed = nlohmann::json::parse(job_json, nullptr, false);
+  std::string kind;
+  if (!parsed.is_discarded() && parsed.is_object() && parsed.contains("kind") && parsed["kind"].is_string()) {
+    kind = parsed["kind"].get<std::string>();
+  }
+  // Pick (or check) the target among live, matched servers; wait for discovery up to the limit.
+  std::string target = options.target;
+  {
+    std::unique_lock<std::mutex> lock(impl_->mu);
+    auto choose = [&]() -> bool {
+      if (!target.empty()) return impl_->Reachable(target);
+      const Impl::Server* best = nullptr;
+      for (const auto& [id, srv] : impl_->servers) {
+        if (!impl_->Reachable(id) || (!kind.empty() && !srv.info.Serves(kind))) continue;
+        if (best == nullptr || srv.info.Load() < best->info.Load()) best = &srv;
+      }
+      if (best != nullptr) target = best->info.server_id;
+      return best != nullptr;
+    };
+    if (!impl_->cv.wait_for(lock, impl_->options.discovery_timeout, choose)) {
+      if (!options.target.empty()) {
+        return fail("unknown_target", "/target",
+                    "target = '" + options.target + "': no live server with this id on the domain");
+      }
+      return fail("no_server", "/target", kind.empty() ? "no live modeshaper server on the domain"
+                                                       : "no live modeshaper server serves kind '" + kind + "'");
+    }
+    impl_->pending[job.id_] = job.pending_;
+  }
+  job.target_ = target;
+  bus::JobRequest req;
+  std::copy(job.id_.begin(), job.id_.end(), req.job_id().begin());
+  req.client_id(impl_->options.client_id);
+  req.target(target);
+  req.kind(kind);
+  req.job_json(job_json);
+  req.deadline_s(options.deadline_s);
+  if (!impl_->request_writer->write(&req)) {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    impl_->pending.erase(job.id_);
+    job.pending_ = std::make_shared<Job::Pending>();
+    job.future_ = job.pending_->promise.get_future().share();
+    return fail("unavailable", "", "the request could not be written (writer history full?)");
+  }
+  return job;
+}
+
+Outcome Client::Run(const std::string& job_json, SubmitOptions options, std::chrono::milliseconds attempt_timeout,
+                    int attempts) {
+  if (!options.job_id) options.job_id = NewJobId();
+  std::set<std::string> tried;
+  Outcome last = LocalError(*options.job_id, "no_server", "/target", "no attempt was made");
+  const std::string fixed_target = options.target;
+  for (int attempt = 0; attempt < std::max(attempts, 1); ++attempt) {
+    if (fixed_target.empty()) {
+      // The least loaded live server not tried yet; when all were tried, any live one.
+      options.target.clear();
+      double best = 0;
+      for (const auto& s : Servers()) {
+        if (tried.count(s.server_id) == 0 && (options.target.empty() || s.Load() < best)) {
+          options.target = s.server_id;
+          best = s.Load();
+        }
+      }
+    }
+    Job job = Submit(job_json, options);
+    tried.insert(job.target());
+    const auto deadline = Clock::now() + attempt_timeout;
+    while (true) {
+      if (job.future().wait_for(std::chrono::milliseconds(50)) == std::future_status::ready) {
+        last = job.future().get();
+        // Busy and shut-down servers answer "busy": try elsewhere. Everything else is final.
+        if (last.error_code != "busy") return last;
+        break;
+      }
+      bool alive = false;
+      for (const auto& s : Servers()) alive = alive || s.server_id == job.target();
+      if (!alive || Clock::now() >= deadline) {
+        last = LocalError(job.id(), "timeout", "", "no answer from server '" + job.target() + "'");
+        break;
+      }
+    }
+    if (!fixed_target.empty()) options.target = fixed_target;
+  }
+  return last;
+}
+
+void Client::Cancel(const JobId& id, const std::string& target) {
+  bus::JobControl c;
+  std::copy(id.begin(), id.end(), c.job_id().begin());
+  c.client_id(impl_->options.client_id);
+  c.target(target);
+  c.action(bus::JOB_ACTION_CANCEL);
+  impl_->control_writer->write(&c);
+}
+
+std::optional<Outcome> Client::Lookup(const JobId& id, std::chrono::milliseconds timeout) {
+  bus::JobResult key;
+  std::copy(id.begin(), id.end(), key.job_id().begin());
+  const auto deadline = Clock::now() + timeout;
+  do {
+    const fdds::InstanceHandle_t h = impl_->result_reader->lookup_instance(&key);
+    if (h != fdds::HANDLE_NIL) {
+      fdds::LoanableSequence<bus::JobResult> data;
+      fdds::SampleInfoSeq infos;
+      if (impl_->result_reader->read_instance(data, infos, 1, h) == ReturnCode::RETCODE_OK) {
+        std::optional<Outcome> out;
+        if (infos.length() > 0 && infos[0].valid_data) out = FromSample(data[0]);
+        impl_->result_reader->return_loan(data, infos);
+        if (out) return out;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  } while (Clock::now() < deadline);
+  return std::nullopt;
+}
+
+std::optional<Status> Client::LookupStatus(const JobId& id, std::chrono::milliseconds timeout) {
+  bus::JobStatus key;
+  std::copy(id.begin(), id.end(), key.job_id().begin());
+  const auto deadline = Clock::now() + timeout;
+  do {
+    const fdds::InstanceHandle_t h = impl_->status_reader->lookup_instance(&key);
+    if (h != fdds::HANDLE_NIL) {
+      fdds::LoanableSequence<bus::JobStatus> data;
+      fdds::SampleInfoSeq infos;
+      if (impl_->status_reader->read_instance(data, infos, 1, h) == ReturnCode::RETCODE_OK) {
+        std::optional<Status> out;
+        if (infos.length() > 0 && infos[0].valid_data) out = FromSample(data[0]);
+        impl_->status_reader->return_loan(data, infos);
+        if (out) return out;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  } while (Clock::now() < deadline);
+  return std::nullopt;
+}
+
+Outcome Job::Wait(std::chrono::milliseconds timeout) const {
+  if (future_.wait_for(timeout) == std::future_status::ready) return future_.get();
+  return LocalError(id_, "timeout", "", "no answer within " + std::to_string(timeout.count()) + " ms");
+}
+
+Status Job::status() const {
+  std::lock_guard<std::mutex> lock(pending_->mu);
+  return pending_->status;
+}
+
+void Job::Cancel() const {
+  if (client_ != nullptr) client_->Cancel(id_, target_);
+}
+
+}  // namespace modeshaper::sdk

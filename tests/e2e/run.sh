@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# End-to-end tests of the design service (issue 6): builds what they need, then runs real
+# servers, plants and CLI clients on loopback in a private DDS domain. Bounded: each test has
+# its own timeouts and the whole run is capped. Usage: tests/e2e/run.sh [TEST_NAME_SUBSTRING...]
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
+BUILD="${MODESHAPER_BUILD:-$ROOT/build-service}"
+if [ ! -f "$BUILD/build.ninja" ]; then
+  cmake -S "$ROOT" -B "$BUILD" -G Ninja -DMODESHAPER_WERROR=ON -DMODESHAPER_BUILD_BENCHMARKS=OFF >/dev/null
+fi
+ninja -C "$BUILD" -j2 modeshaper_cli modeshaper_plant modeshaper_bus modeshaper_c >/dev/null
+MODESHAPER_LIB_DIR="$BUILD/engine" MODESHAPER_BUS_LIB_DIR="$BUILD/service/bus" \
+  cargo build -j2 --release -p modeshaperd --manifest-path "$ROOT/Cargo.toml" 2>/dev/null
+export MODESHAPER_BUILD="$BUILD"
+exec timeout --kill-after=10 900 python3 "$ROOT/tests/e2e/test_service.py" "$@"

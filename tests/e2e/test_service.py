@@ -1,0 +1,251 @@
+"""End-to-end tests of the design service: real modeshaperd, modeshaper-plant and CLI processes
+on loopback, one private DDS domain per run. Run with tests/e2e/run.sh."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import traceback
+
+from harness import CLI, EXAMPLES, PLANT, Env, http_get, metric, strip_volatile, wait_for
+
+CAVITY = os.path.join(EXAMPLES, "specify_cavity.json")
+
+
+def long_job(seconds_hint=1):
+    """A simulate job long enough to be cancelled or interrupted (about 5e6 exact samples)."""
+    return {"kind": "simulate", "spec": {
+        "system": {"a": {"rows": 2, "cols": 2, "data": [0.0, 1.0, -4.0, -0.01]},
+                   "b": {"rows": 2, "cols": 1, "data": [0.0, 1.0]}},
+        "forcing": [{"omega": 1.0, "amplitude": [1.0]}],
+        "duration": 2500.0 * seconds_hint, "sample_rate": 2000.0, "max_output_samples": 100}}
+
+
+def small_job(damping=0.001):
+    with open(CAVITY) as f:
+        job = json.load(f)
+    job["spec"]["damping_ratio"] = damping
+    job["spec"].pop("simulate", None)
+    return job
+
+
+def submit(env, job_path, *extra, timeout=60):
+    r = env.cli("submit", job_path, "--compact", *extra, timeout=timeout)
+    doc = json.loads(r.stdout) if r.stdout.strip() else None
+    return r.returncode, doc, r.stderr
+
+
+def error_of(doc):
+    return (doc["error"]["code"], doc["error"]["path"])
+
+
+def test_results_are_identical_to_modeshaper_run(env):
+    env.server("s1")
+    rc, remote, err = submit(env, CAVITY)
+    assert rc == 0, (rc, err)
+    local = json.loads(env.cli("run", CAVITY, "--compact").stdout)
+    assert remote["status"] == "ok"
+    assert strip_volatile(remote) == strip_volatile(local)
+
+
+def test_two_concurrent_clients_each_get_their_own_result(env):
+    env.server("s1", workers=2)
+    jobs = [env.write(f"job{i}.json", small_job(0.001 * (i + 1))) for i in range(2)]
+    procs = [env.spawn([CLI, "submit", j, "--compact"]) for j in jobs]
+    outs = [p.communicate(timeout=60) for p in procs]
+    for p, (out, err), j in zip(procs, outs, jobs):
+        assert p.returncode == 0, err
+        local = json.loads(env.cli("run", j, "--compact").stdout)
+        assert strip_volatile(json.loads(out)) == strip_volatile(local)
+    a, b = (json.loads(o[0]) for o in outs)
+    assert a["job_hash"] != b["job_hash"]
+
+
+def test_every_invalid_request_gets_a_typed_error_and_others_still_run(env):
+    srv = env.server("s1", max_request_bytes=65536)
+    good = env.write("good.json", small_job())
+    bad = {
+        "malformed": (env.write("malformed.json", '{"kind": "specify", "spec": '), ("invalid_json", "/job_json")),
+        "unknown_kind": (env.write("kind.json", {"kind": "levitate", "spec": {}}), ("unknown_kind", "/kind")),
+        "schema": (env.write("schema.json", dict(small_job(), spec=dict(small_job()["spec"], period=-1.0))),
+                   ("invalid_spec", "/spec/period")),
+        "oversize": (env.write("big.json", dict(small_job(), padding="x" * 100000)), ("too_large", "/job_json")),
+    }
+    # The valid job runs while the invalid ones arrive.
+    valid = env.spawn([CLI, "submit", good, "--compact"])
+    for name, (path, want) in bad.items():
+        rc, doc, err = submit(env, path)
+        assert rc == 1, (name, rc, err)
+        assert doc["status"] == "error" and error_of(doc) == want, (name, doc)
+    rc, doc, err = submit(env, good, "--target", "nosuch", "--wait", "1")
+    assert rc == 1 and error_of(doc) == ("unknown_target", "/target"), (rc, doc, err)
+    out, err = valid.communicate(timeout=60)
+    assert valid.returncode == 0 and json.loads(out)["status"] == "ok", err
+    assert metric(srv.http, 'modeshaperd_rejected_total{code="too_large"}') == 1
+    assert metric(srv.http, 'modeshaperd_rejected_total{code="invalid_json"}') == 1
+    assert metric(srv.http, 'modeshaperd_jobs_total{state="failed"}') == 1  # the schema violation
+
+
+def test_same_id_with_a_different_spec_is_a_conflict(env):
+    env.server("s1")
+    job_id = "11" * 16
+    a = env.write("a.json", small_job(0.001))
+    b = env.write("b.json", small_job(0.002))
+    assert submit(env, a, "--id", job_id)[0] == 0
+    rc, doc, _ = submit(env, b, "--id", job_id)
+    assert rc == 1 and error_of(doc) == ("conflict", "/job_id"), doc
+
+
+def test_resubmission_after_client_restart_returns_the_stored_result(env):
+    srv = env.server("s1")
+    job_id = "22" * 16
+    path = env.write("job.json", small_job())
+    rc, first, _ = submit(env, path, "--id", job_id)
+    assert rc == 0
+    r = env.cli("submit", path, "--id", job_id, "--summary", "--out", env.path("again.json"))
+    assert r.returncode == 0 and "from the job store" in r.stdout, r.stdout
+    with open(env.path("again.json")) as f:
+        assert json.load(f) == first
+    assert metric(srv.http, "modeshaperd_store_hits_total") == 1
+    assert metric(srv.http, 'modeshaperd_jobs_total{state="succeeded"}') == 1  # computed once
+
+
+def test_late_joining_client_still_gets_its_result(env):
+    env.server("s1")
+    job_id = "33" * 16
+    path = env.write("job.json", long_job(0.2))
+    rc, doc, _ = submit(env, path, "--id", job_id, "--timeout", "0.05")
+    assert rc == 3 and error_of(doc)[0] == "timeout", doc  # gave up before the answer
+    r = env.cli("status", job_id, "--wait", "30", "--compact")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["status"] == "ok"
+
+
+def test_cancel_of_a_running_job(env):
+    srv = env.server("s1")
+    job_id = "44" * 16
+    path = env.write("long.json", long_job(4))
+    p = env.spawn([CLI, "submit", path, "--id", job_id, "--compact"])
+    wait_for(lambda: metric(srv.http, "modeshaperd_running_jobs") == 1, 20, "the job to run")
+    started = time.time()
+    r = env.cli("cancel", job_id)
+    assert r.returncode == 0, r.stderr
+    out, err = p.communicate(timeout=30)
+    assert p.returncode == 1, err
+    assert error_of(json.loads(out))[0] == "cancelled"
+    assert time.time() - started < 5, "cancel took too long"
+    assert metric(srv.http, 'modeshaperd_jobs_total{state="cancelled"}') == 1
+
+
+def test_server_restart_mid_queue_loses_no_job(env):
+    store = env.path("restart.db")
+    srv = env.server("s1", store=store, workers=1)
+    paths = [env.write(f"q{i}.json", long_job(0.3 + 0.01 * i)) for i in range(4)]
+    clients = [env.spawn([CLI, "submit", p, "--id", f"{i + 1:02d}" * 16, "--compact", "--wait", "20",
+                          "--retries", "5", "--timeout", "60"]) for i, p in enumerate(paths)]
+    wait_for(lambda: (metric(srv.http, "modeshaperd_queue_depth") or 0) >= 2, 20, "a queue to form")
+    srv.send_signal(signal.SIGKILL)
+    srv.wait(10)
+    time.sleep(1)
+    env.server("s1", store=store, workers=2)
+    for c in clients:
+        out, err = c.communicate(timeout=120)
+        assert c.returncode == 0, err
+        assert json.loads(out)["status"] == "ok"
+
+
+def test_sigterm_drains_and_an_interrupted_job_reruns_after_restart(env):
+    store = env.path("drain.db")
+    srv = env.server("s1", store=store, shutdown_grace_s=0.2)
+    job_id = "55" * 16
+    path = env.write("long.json", long_job(4))
+    env.cli("submit", path, "--id", job_id, "--timeout", "0.1")
+    wait_for(lambda: metric(srv.http, "modeshaperd_running_jobs") == 1, 20, "the job to run")
+    srv.send_signal(signal.SIGTERM)
+    assert srv.wait(20) == 0
+    env.server("s1", store=store)
+    r = env.cli("status", job_id, "--wait", "60", "--compact")
+    assert r.returncode == 0 and json.loads(r.stdout)["status"] == "ok", r.stderr
+
+
+def test_two_servers_share_a_domain_and_only_the_target_runs_a_job(env):
+    a = env.server("alpha")
+    b = env.server("beta")
+    r = env.cli("servers", "--wait", "2")
+    assert "alpha" in r.stdout and "beta" in r.stdout, r.stdout
+    path = env.write("job.json", small_job())
+    rc, doc, err = submit(env, path, "--target", "beta", "--summary")
+    r = env.cli("submit", path, "--target", "beta", "--summary")
+    assert r.returncode == 0 and "beta" in r.stdout
+    assert metric(a.http, "modeshaperd_requests_total") == 0
+    assert metric(b.http, "modeshaperd_requests_total") == 2
+
+
+def test_a_full_queue_answers_busy(env):
+    srv = env.server("s1", workers=1, queue_capacity=1)
+    paths = [env.write(f"b{i}.json", long_job(1 + 0.01 * i)) for i in range(4)]
+    procs = [env.spawn([CLI, "submit", p, "--compact", "--target", "s1"]) for p in paths]
+    outs = [json.loads(p.communicate(timeout=60)[0]) for p in procs]
+    busy = [o for o in outs if o.get("status") == "error" and o["error"]["code"] == "busy"]
+    ok = [o for o in outs if o.get("status") == "ok"]
+    assert len(busy) >= 1 and len(ok) >= 1 and len(busy) + len(ok) == 4, outs
+    assert metric(srv.http, 'modeshaperd_rejected_total{code="busy"}') == len(busy)
+
+
+def test_health_and_metrics_endpoints(env):
+    srv = env.server("s1")
+    health = json.loads(http_get(srv.http, "/healthz"))
+    assert health["status"] == "serving" and health["server_id"] == "s1"
+    text = http_get(srv.http, "/metrics")
+    for name in ("modeshaperd_queue_depth", "modeshaperd_jobs_total", "modeshaperd_job_latency_seconds_bucket"):
+        assert name in text, name
+    assert http_get(srv.http, "/nothing") is None  # 404
+
+
+def test_plant_runs_a_design_from_the_service(env):
+    env.server("s1")
+    rc, doc, _ = submit(env, CAVITY)
+    assert rc == 0
+    result = env.write("result.json", doc)
+    plant = env.spawn([PLANT, "--plant-id", "p1", "--rate", "200"])
+    r = env.cli("plant", "load", result, "--plant", "p1", "--wait", "10")
+    assert r.returncode == 0, r.stderr
+    assert env.cli("plant", "start", "--plant", "p1").returncode == 0
+    r = env.cli("watch", "--plant", "p1", "--count", "20", "--timeout", "10")
+    assert r.returncode == 0, r.stderr
+    lines = [l for l in r.stdout.splitlines() if l.startswith("t=")]
+    assert len(lines) == 20
+    times = [float(l.split()[0][2:]) for l in lines]
+    assert all(b > a for a, b in zip(times, times[1:])), times
+    assert all(len(l.split("z=[")[1].rstrip("]").split()) == 6 for l in lines)
+    plant.send_signal(signal.SIGTERM)
+    assert plant.wait(10) == 0
+
+
+TESTS = [v for k, v in list(globals().items()) if k.startswith("test_")]
+
+
+def main():
+    only = sys.argv[1:]
+    failed = 0
+    for t in TESTS:
+        if only and not any(o in t.__name__ for o in only):
+            continue
+        env = Env()
+        start = time.time()
+        try:
+            t(env)
+            print(f"PASS {t.__name__} ({time.time() - start:.1f} s)", flush=True)
+        except Exception:
+            failed += 1
+            print(f"FAIL {t.__name__} ({time.time() - start:.1f} s)\n{traceback.format_exc()}", flush=True)
+            print("  logs in", env.dir)
+        finally:
+            env.cleanup()
+    print("e2e:", "FAILED" if failed else "all passed", flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
