@@ -78,12 +78,17 @@ KnownMassChain RandomMassChain(int states, std::uint64_t seed) {
   std::uniform_real_distribution<double> mass(0.5, 2.0), spring(0.5, 2.0), damper(0.01, 0.05), gain(-0.3, 0.3);
   const auto& params = c.model.model->parameters();
   Eigen::VectorXd p = c.model.parameters;
-  for (int i = 0; i < static_cast<int>(params.size()); ++i) {
-    const std::string& name = params[static_cast<std::size_t>(i)].name;
-    if (name[0] == 'm') p(i) = mass(rng);
-    else if (name[0] == 'k') p(i) = spring(rng);
-    else if (name[0] == 'c') p(i) = damper(rng);
-    else p(i) = gain(rng);
+  // Redraw until every mode oscillates (N/2 conjugate pairs, none overdamped).
+  for (bool oscillatory = false; !oscillatory;) {
+    for (int i = 0; i < static_cast<int>(params.size()); ++i) {
+      const std::string& name = params[static_cast<std::size_t>(i)].name;
+      if (name[0] == 'm') p(i) = mass(rng);
+      else if (name[0] == 'k') p(i) = spring(rng);
+      else if (name[0] == 'c') p(i) = damper(rng);
+      else p(i) = gain(rng);
+    }
+    const Eigen::VectorXcd ev = c.model.model->ClosedLoop(p).eigenvalues();
+    oscillatory = (ev.imag().array() > 1e-6).count() == masses;
   }
   c.true_parameters = p;
   c.true_a = c.model.model->ClosedLoop(p);

@@ -192,7 +192,15 @@ class Selection {
   // Assigns elements in fill order until the count matches, skipping each element whose row
   // of the null-space basis Z is spanned by the rows already taken: it is implied by the
   // equations and the earlier assignments, and assigning it would make the Jacobian singular.
-  void Fill(const Eigen::VectorXd& y, bool sparse) {
+  void Fill(const Eigen::VectorXd& y, bool sparse, assign::Fill mode) {
+    if (mode == assign::Fill::kLiteral) {
+      const int count = sys_->columns() - sys_->equations();
+      for (next_ = 0; next_ < order_.size() && static_cast<int>(r_->assigned.size()) < count; ++next_) {
+        sys_->SetDirect(order_[next_].index, true);
+        r_->assigned.push_back(order_[next_].element);
+      }
+      return;
+    }
     const SparseMatrix j = sys_->Jacobian(y);
     const Eigen::MatrixXd z = TrailingNullSpace(j, sparse);
     const Eigen::Index d = z.cols();
@@ -256,9 +264,19 @@ void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver
       return;
     }
     const double res = MaxAbs(h);
-    const LinearSolve step = SolveLinear(sys.Jacobian(*y), -h, method, o.rank_tolerance);
+    // The rank was checked (with rank_tolerance) before the iteration; here only a matrix
+    // singular to round-off stops it.
+    const LinearSolve step = SolveLinear(sys.Jacobian(*y), -h, method, 0.0);
     if (!used_set || step.used != LinearSolver::kSparseLu) r->linear_solver_used = ToString(step.used);
     used_set = true;
+    if (!step.ok && res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(*y).reshaped()))) {
+      // At a root whose eigenvector phases are not all pinned by assigned elements the
+      // solutions form a continuum (x_k -> e^{j theta} x_k): A~ is determined, the step is not.
+      r->status = SolveStatus::kConverged;
+      r->message = "residual " + Num(res) + " at tolerance; the Jacobian is singular at the root (an eigenvector phase "
+                   "left free), so the parameter-change criterion was not evaluated";
+      return;
+    }
     if (!step.ok) {
       r->status = SolveStatus::kSingular;
       r->message = "the Jacobian became singular at iteration " + std::to_string(it) + " (residual " + Num(res) + ")";
@@ -367,7 +385,7 @@ FactorizeReport Factorize(const DualDomainProblem& p, const FactorizeOptions& o,
                       (o.linear_solver == LinearSolver::kAuto && sys.columns() > o.dense_limit);
   const std::vector<Candidate> order = FillOrder(sys, targets);
   Selection sel(&sys, order, &r);
-  sel.Fill(y, sparse);
+  sel.Fill(y, sparse, o.fill);
   if (ctx != nullptr) ctx->Progress(0.3, "rank check");
   const bool full = sel.Augment(y, o.rank_tolerance);
   r.direct = sys.direct_count();

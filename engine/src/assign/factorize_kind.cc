@@ -22,7 +22,7 @@ FactorizeOptions ReadOptions(const Reader& spec) {
   FactorizeOptions o;
   auto s = spec.Find("solver");
   if (!s) return o;
-  s->OnlyKeys({"linear_solver", "max_iterations", "step_tolerance", "residual_tolerance", "rank_tolerance",
+  s->OnlyKeys({"fill", "linear_solver", "max_iterations", "step_tolerance", "residual_tolerance", "rank_tolerance",
                "line_search", "dense_limit"});
   const std::string ls = s->String("linear_solver", "auto");
   if (ls == "auto") o.linear_solver = LinearSolver::kAuto;
@@ -30,6 +30,10 @@ FactorizeOptions ReadOptions(const Reader& spec) {
   else if (ls == "sparse_lu") o.linear_solver = LinearSolver::kSparseLu;
   else if (ls == "sparse_qr") o.linear_solver = LinearSolver::kSparseQr;
   else s->At("linear_solver").Fail("= '" + ls + "': must be auto, dense_qr, sparse_lu or sparse_qr");
+  const std::string fill = s->String("fill", "rank_aware");
+  if (fill == "rank_aware") o.fill = assign::Fill::kRankAware;
+  else if (fill == "literal") o.fill = assign::Fill::kLiteral;
+  else s->At("fill").Fail("= '" + fill + "': must be rank_aware or literal");
   o.max_iterations = static_cast<int>(s->IntegerIn("max_iterations", 1, 100000, o.max_iterations));
   o.step_tolerance = s->Number("step_tolerance", o.step_tolerance);
   o.residual_tolerance = s->Number("residual_tolerance", o.residual_tolerance);

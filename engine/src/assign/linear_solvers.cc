@@ -64,7 +64,7 @@ LinearSolve DenseQr(const SparseMatrix& j, const Eigen::VectorXd& b, double rank
   LinearSolve out;
   out.used = LinearSolver::kDenseQr;
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr{Eigen::MatrixXd(j)};
-  qr.setThreshold(rank_tolerance);
+  if (rank_tolerance > 0) qr.setThreshold(rank_tolerance);
   if (qr.rank() < j.cols()) return out;
   out.x = qr.solve(b);
   out.ok = out.x.allFinite();
@@ -77,7 +77,7 @@ LinearSolve SparseQr(const SparseMatrix& j, const Eigen::VectorXd& b, double ran
   Cholmod ch;
   cholmod_sparse* a = ch.Sparse(j);
   cholmod_dense* rhs = ch.Dense(b);
-  cholmod_dense* x = SuiteSparseQR<double>(SPQR_ORDERING_DEFAULT, rank_tolerance * MaxColumnNorm(j), a, rhs, ch.cc());
+  cholmod_dense* x = SuiteSparseQR<double>(SPQR_ORDERING_DEFAULT, rank_tolerance > 0 ? rank_tolerance * MaxColumnNorm(j) : SPQR_DEFAULT_TOL, a, rhs, ch.cc());
   if (x != nullptr) {
     const auto rank = ch.cc()->SPQR_istat[4];
     out.x = Cholmod::ToEigen(x).col(0);

@@ -26,6 +26,7 @@ RankInfo SparseQrRank(const SparseMatrix& a, double relative);
 Eigen::MatrixXd TrailingNullSpace(const SparseMatrix& j, bool sparse);
 
 // Least-squares solution of j x = b (j square or tall, full column rank expected).
+// rank_tolerance <= 0 takes each solver's default (round-off level) threshold.
 struct LinearSolve {
   bool ok = false;
   LinearSolver used = LinearSolver::kAuto;

@@ -42,6 +42,11 @@ AffineStructure StructureFromModel(const models::PlantModel& model, const Eigen:
 
 enum class Magnitudes { kUnit, kGiven, kFree };
 enum class LinearSolver { kAuto, kDenseQr, kSparseLu, kSparseQr };
+// How Figure 23's fill picks eigenvector elements. kRankAware skips an element the equations
+// and the earlier elements already fix (it would make the Jacobian singular); kLiteral takes
+// the first |y~| - |h~| elements as the pseudo-code does and leaves any rank deficiency to the
+// SPQR check and augmentation of section III.3.
+enum class Fill { kRankAware, kLiteral };
 std::string ToString(LinearSolver s);
 
 struct DualDomainProblem {
@@ -56,6 +61,7 @@ struct DualDomainProblem {
 // Named defaults in one place.
 struct FactorizeOptions {
   LinearSolver linear_solver = LinearSolver::kAuto;
+  Fill fill = Fill::kRankAware;
   int max_iterations = 100;
   double step_tolerance = 1e-6;       // thesis: parameter change < 1e-6 between iterations
   double residual_tolerance = 1e-9;   // on max |h_i| at the end
