@@ -183,6 +183,7 @@ class IpoptBackend : public Backend {
     opts.SetNumericValue("tol", o.tolerance);
     opts.SetNumericValue("constr_viol_tol", o.constraint_tolerance);
     opts.SetIntegerValue("max_iter", o.max_iterations);
+    opts.SetStringValue("mu_strategy", "adaptive");
     if (options.time_limit_s > 0) opts.SetNumericValue("max_cpu_time", options.time_limit_s);
     if (o.derivative_test) {
       opts.SetStringValue("derivative_test", "first-order");
@@ -191,7 +192,8 @@ class IpoptBackend : public Backend {
     }
     Ipopt::ApplicationReturnStatus s;
     {
-      // Ipopt 3.11's MUMPS interface keeps global state: one factorisation at a time.
+      // Ipopt 3.11 with Debian's sequential MUMPS is not reentrant (two concurrent solves
+      // crashed here): one Ipopt solve at a time; the other backends run in parallel.
       static std::mutex mumps;
       std::lock_guard<std::mutex> lock(mumps);
       s = app->Initialize();

@@ -24,9 +24,9 @@ struct Capabilities {
 struct IpoptOptions {
   // The Hessian is always Ipopt's limited-memory (L-BFGS) approximation: the models give
   // exact first derivatives only.
-  double tolerance = 1e-8;            // Ipopt `tol`
+  double tolerance = 1e-6;            // Ipopt `tol` (its default 1e-8 costs L-BFGS thousands of iterations here)
   double constraint_tolerance = 1e-8; // Ipopt `constr_viol_tol`
-  int max_iterations = 3000;          // Ipopt `max_iter`
+  int max_iterations = 500;           // Ipopt `max_iter`
   int lbfgs_memory = 6;               // Ipopt `limited_memory_max_history`
   bool derivative_test = false;       // Ipopt's first-order derivative checker
   std::string output_file;            // Ipopt's log (derivative checker report), "" = none

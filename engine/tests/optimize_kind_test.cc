@@ -1,0 +1,89 @@
+// The `optimize` job kind: bad inputs are typed errors naming the field; a run is a result.
+#include <gtest/gtest.h>
+
+#include "modeshaper/job.h"
+#include "optimize_fixtures.h"
+
+namespace modeshaper {
+namespace {
+
+using optimize::testing::PendulumSpec;
+
+Json RunOptimize(const Json& spec) { return RunJob({{"kind", "optimize"}, {"spec", spec}, {"options", {{"seed", 3}}}}); }
+
+void ExpectError(const Json& spec, const std::string& code, const std::string& path) {
+  const Json r = RunOptimize(spec);
+  ASSERT_EQ(r.value("status", ""), "error") << r.dump();
+  EXPECT_EQ(r["error"]["code"], code) << r.dump();
+  EXPECT_EQ(r["error"]["path"], path) << r.dump();
+}
+
+TEST(OptimizeKind, RejectsPhiAboveATargetsRealPart) {
+  Json s = PendulumSpec();
+  s["phi"] = -0.05;
+  ExpectError(s, "invalid_spec", "/spec/phi");
+}
+
+TEST(OptimizeKind, RejectsEmptyTargets) {
+  Json s = PendulumSpec();
+  s["targets"] = Json::array();
+  ExpectError(s, "invalid_spec", "/spec/targets");
+}
+
+TEST(OptimizeKind, RejectsContradictoryBounds) {
+  Json s = PendulumSpec();
+  s["bounds"]["groups"] = {{"mass", {0.05, 0.01}}};
+  ExpectError(s, "invalid_spec", "/spec/bounds/groups/mass");
+}
+
+TEST(OptimizeKind, RejectsAStartOutsideTheBounds) {
+  Json s = PendulumSpec();
+  s["starts"] = {{"points", {{{"M1", 0.5}}}}};
+  ExpectError(s, "invalid_spec", "/spec/starts/points/0/M1");
+}
+
+TEST(OptimizeKind, RejectsANonPositiveMassBound) {
+  Json s = PendulumSpec();
+  s["bounds"]["parameters"] = {{"M2", {0.0, 0.05}}};
+  ExpectError(s, "invalid_spec", "/spec/bounds/parameters/M2");
+}
+
+TEST(OptimizeKind, RejectsNonSmoothNormsForIpopt) {
+  Json s = PendulumSpec();
+  s["norm"] = "one";
+  ExpectError(s, "unsupported", "/spec/norm");
+}
+
+TEST(OptimizeKind, RejectsUnboundedParametersWithoutAStartRange) {
+  Json s = PendulumSpec();
+  s.erase("bounds");
+  ExpectError(s, "invalid_spec", "/spec/bounds");
+}
+
+TEST(OptimizeKind, RejectsPositionsForAModelWithoutKinematicRows) {
+  Json s = PendulumSpec();
+  s["model"] = {{"type", "affine"}, {"a0", {{"rows", 6}, {"cols", 6}, {"data", std::vector<double>(36, 0.0)}}}};
+  ExpectError(s, "invalid_spec", "/spec/targets/0/positions");
+}
+
+TEST(OptimizeKind, RejectsUnknownFields) {
+  Json s = PendulumSpec();
+  s["backend"] = {{"name", "pattern_search"}, {"pol", "gps_2n"}};
+  ExpectError(s, "invalid_spec", "/spec/backend/pol");
+}
+
+TEST(OptimizeKind, RunsAStudyAndReportsEveryTrial) {
+  Json s = PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "max_evaluations": 3000})");
+  const Json r = RunOptimize(s);
+  ASSERT_EQ(r.value("status", ""), "ok") << r.dump().substr(0, 500);
+  const Json& out = r["result"];
+  EXPECT_EQ(out["trials"].size(), 4u);
+  EXPECT_EQ(out["summary"]["trials"], 4);
+  EXPECT_TRUE(out["best"]["phi_met"].get<bool>());
+  EXPECT_EQ(out["best"]["diagnostics"]["targets"].size(), 2u);
+  EXPECT_EQ(out["best"]["diagnostics"]["unspecified_eigenvalues"].size(), 4u);
+  EXPECT_EQ(RunOptimize(s)["result"]["summary"]["j_comp"], out["summary"]["j_comp"]);  // seeded: same job, same result
+}
+
+}  // namespace
+}  // namespace modeshaper
