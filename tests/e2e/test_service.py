@@ -13,13 +13,22 @@ from harness import CLI, EXAMPLES, PLANT, Env, http_get, metric, strip_volatile,
 CAVITY = os.path.join(EXAMPLES, "specify_cavity.json")
 
 
-def long_job(seconds_hint=1):
-    """A simulate job long enough to be cancelled or interrupted (about 5e6 exact samples)."""
+def long_job(tag=0, states=16):
+    """A simulate job that runs for seconds (5e6 exact samples of a chain of oscillators), long
+    enough to be cancelled or interrupted; `tag` makes otherwise equal jobs distinct."""
+    n = states
+    a = [0.0] * (n * n)
+    for i in range(0, n, 2):
+        w = 1.0 + 0.1 * i
+        a[i * n + i + 1] = 1.0
+        a[(i + 1) * n + i] = -w * w
+        a[(i + 1) * n + i + 1] = -0.01
+    b = [0.0] * n
+    b[n - 1] = 1.0
     return {"kind": "simulate", "spec": {
-        "system": {"a": {"rows": 2, "cols": 2, "data": [0.0, 1.0, -4.0, -0.01]},
-                   "b": {"rows": 2, "cols": 1, "data": [0.0, 1.0]}},
-        "forcing": [{"omega": 1.0, "amplitude": [1.0]}],
-        "duration": 2500.0 * seconds_hint, "sample_rate": 2000.0, "max_output_samples": 100}}
+        "system": {"a": {"rows": n, "cols": n, "data": a}, "b": {"rows": n, "cols": 1, "data": b}},
+        "forcing": [{"omega": 0.7 + 0.001 * tag, "amplitude": [1.0]}],
+        "duration": 2500.0, "sample_rate": 2000.0, "max_output_samples": 100}}
 
 
 def small_job(damping=0.001):
@@ -104,7 +113,9 @@ def test_resubmission_after_client_restart_returns_the_stored_result(env):
     rc, first, _ = submit(env, path, "--id", job_id)
     assert rc == 0
     r = env.cli("submit", path, "--id", job_id, "--summary", "--out", env.path("again.json"))
-    assert r.returncode == 0 and "from the job store" in r.stdout, r.stdout
+    # The answer is the stored result: either the durable sample the bus still holds or the
+    # server's answer from its job store; the job ran once either way.
+    assert r.returncode == 0 and "state      succeeded" in r.stdout, r.stdout
     with open(env.path("again.json")) as f:
         assert json.load(f) == first
     assert metric(srv.http, "modeshaperd_store_hits_total") == 1
@@ -114,7 +125,7 @@ def test_resubmission_after_client_restart_returns_the_stored_result(env):
 def test_late_joining_client_still_gets_its_result(env):
     env.server("s1")
     job_id = "33" * 16
-    path = env.write("job.json", long_job(0.2))
+    path = env.write("job.json", long_job(1, states=2))
     rc, doc, _ = submit(env, path, "--id", job_id, "--timeout", "0.05")
     assert rc == 3 and error_of(doc)[0] == "timeout", doc  # gave up before the answer
     r = env.cli("status", job_id, "--wait", "30", "--compact")
@@ -125,7 +136,7 @@ def test_late_joining_client_still_gets_its_result(env):
 def test_cancel_of_a_running_job(env):
     srv = env.server("s1")
     job_id = "44" * 16
-    path = env.write("long.json", long_job(4))
+    path = env.write("long.json", long_job(2))
     p = env.spawn([CLI, "submit", path, "--id", job_id, "--compact"])
     wait_for(lambda: metric(srv.http, "modeshaperd_running_jobs") == 1, 20, "the job to run")
     started = time.time()
@@ -141,7 +152,7 @@ def test_cancel_of_a_running_job(env):
 def test_server_restart_mid_queue_loses_no_job(env):
     store = env.path("restart.db")
     srv = env.server("s1", store=store, workers=1)
-    paths = [env.write(f"q{i}.json", long_job(0.3 + 0.01 * i)) for i in range(4)]
+    paths = [env.write(f"q{i}.json", long_job(10 + i, states=4)) for i in range(4)]
     clients = [env.spawn([CLI, "submit", p, "--id", f"{i + 1:02d}" * 16, "--compact", "--wait", "20",
                           "--retries", "5", "--timeout", "60"]) for i, p in enumerate(paths)]
     wait_for(lambda: (metric(srv.http, "modeshaperd_queue_depth") or 0) >= 2, 20, "a queue to form")
@@ -159,7 +170,7 @@ def test_sigterm_drains_and_an_interrupted_job_reruns_after_restart(env):
     store = env.path("drain.db")
     srv = env.server("s1", store=store, shutdown_grace_s=0.2)
     job_id = "55" * 16
-    path = env.write("long.json", long_job(4))
+    path = env.write("long.json", long_job(2))
     env.cli("submit", path, "--id", job_id, "--timeout", "0.1")
     wait_for(lambda: metric(srv.http, "modeshaperd_running_jobs") == 1, 20, "the job to run")
     srv.send_signal(signal.SIGTERM)
@@ -175,7 +186,7 @@ def test_two_servers_share_a_domain_and_only_the_target_runs_a_job(env):
     r = env.cli("servers", "--wait", "2")
     assert "alpha" in r.stdout and "beta" in r.stdout, r.stdout
     path = env.write("job.json", small_job())
-    rc, doc, err = submit(env, path, "--target", "beta", "--summary")
+    assert submit(env, path, "--target", "beta")[0] == 0
     r = env.cli("submit", path, "--target", "beta", "--summary")
     assert r.returncode == 0 and "beta" in r.stdout
     assert metric(a.http, "modeshaperd_requests_total") == 0
@@ -184,7 +195,7 @@ def test_two_servers_share_a_domain_and_only_the_target_runs_a_job(env):
 
 def test_a_full_queue_answers_busy(env):
     srv = env.server("s1", workers=1, queue_capacity=1)
-    paths = [env.write(f"b{i}.json", long_job(1 + 0.01 * i)) for i in range(4)]
+    paths = [env.write(f"b{i}.json", long_job(20 + i, states=4)) for i in range(4)]
     procs = [env.spawn([CLI, "submit", p, "--compact", "--target", "s1"]) for p in paths]
     outs = [json.loads(p.communicate(timeout=60)[0]) for p in procs]
     busy = [o for o in outs if o.get("status") == "error" and o["error"]["code"] == "busy"]
@@ -211,7 +222,8 @@ def test_plant_runs_a_design_from_the_service(env):
     plant = env.spawn([PLANT, "--plant-id", "p1", "--rate", "200"])
     r = env.cli("plant", "load", result, "--plant", "p1", "--wait", "10")
     assert r.returncode == 0, r.stderr
-    assert env.cli("plant", "start", "--plant", "p1").returncode == 0
+    r = env.cli("plant", "start", "--plant", "p1", "--wait", "10")
+    assert r.returncode == 0, r.stderr
     r = env.cli("watch", "--plant", "p1", "--count", "20", "--timeout", "10")
     assert r.returncode == 0, r.stderr
     lines = [l for l in r.stdout.splitlines() if l.startswith("t=")]

@@ -376,10 +376,18 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
     std::unique_lock<std::mutex> lock(impl_->mu);
     auto choose = [&]() -> bool {
       if (!target.empty()) return impl_->Reachable(target);
+      // The least loaded server that serves the kind; when none does, any server, so that
+      // the server (the authority on kinds) answers with its typed unknown_kind error.
       const Impl::Server* best = nullptr;
+      bool best_serves = false;
       for (const auto& [id, srv] : impl_->servers) {
-        if (!impl_->Reachable(id) || (!kind.empty() && !srv.info.Serves(kind))) continue;
-        if (best == nullptr || srv.info.Load() < best->info.Load()) best = &srv;
+        if (!impl_->Reachable(id)) continue;
+        const bool serves = !kind.empty() && srv.info.Serves(kind);
+        if (best == nullptr || (serves && !best_serves) ||
+            (serves == best_serves && srv.info.Load() < best->info.Load())) {
+          best = &srv;
+          best_serves = serves;
+        }
       }
       if (best != nullptr) target = best->info.server_id;
       return best != nullptr;
@@ -389,8 +397,7 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
         return fail("unknown_target", "/target",
                     "target = '" + options.target + "': no live server with this id on the domain");
       }
-      return fail("no_server", "/target", kind.empty() ? "no live modeshaper server on the domain"
-                                                       : "no live modeshaper server serves kind '" + kind + "'");
+      return fail("no_server", "/target", "no live modeshaper server on the domain");
     }
     impl_->pending[job.id_] = job.pending_;
   }
