@@ -9,4 +9,6 @@ bash scripts/build.sh
 mkdir -p out
 "$BUILD_DIR/clients/cli/modeshaper" run schemas/examples/specify_cavity.json --out out/specify_cavity.result.json
 "$BUILD_DIR/clients/cli/modeshaper" summary out/specify_cavity.result.json
+"$BUILD_DIR/clients/cli/modeshaper" report out/specify_cavity.result.json --out out/report \
+  --job schemas/examples/specify_cavity.json
 echo "full result: out/specify_cavity.result.json"
