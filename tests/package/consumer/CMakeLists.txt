@@ -1,0 +1,10 @@
+# A downstream project that uses the installed engine through find_package(modeshaper).
+cmake_minimum_required(VERSION 3.25)
+project(modeshaper_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+find_package(modeshaper 0.1 REQUIRED)
+add_executable(consumer main.cc)
+target_link_libraries(consumer PRIVATE modeshaper::modeshaper)
+add_executable(consumer_c main.c)
+set_source_files_properties(main.c PROPERTIES LANGUAGE CXX)
+target_link_libraries(consumer_c PRIVATE modeshaper::modeshaper_c)
