@@ -5,20 +5,8 @@ configure_file(include/modeshaper/version.h.in
 file(GLOB_RECURSE MODESHAPER_ENGINE_SOURCES CONFIGURE_DEPENDS src/*.cc)
 list(FILTER MODESHAPER_ENGINE_SOURCES EXCLUDE REGEX "c_api_export\\.cc$")
 add_library(modeshaper ${MODESHAPER_ENGINE_SOURCES})
-# Optimisation backends (issue 4): Ipopt and NLopt stay private to the engine.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
-find_package(NLopt 2.7 REQUIRED)
 add_library(modeshaper::modeshaper ALIAS modeshaper)
-# SuiteSparse 5.12 ships no CMake config: SPQR (rank-revealing sparse QR) and UMFPACK (sparse
-# LU) for factorize (issue 3), wrapped in one imported target.
-find_path(SUITESPARSE_INCLUDE_DIR SuiteSparseQR.hpp PATH_SUFFIXES suitesparse REQUIRED)
-add_library(modeshaper_suitesparse INTERFACE IMPORTED)
-target_include_directories(modeshaper_suitesparse INTERFACE ${SUITESPARSE_INCLUDE_DIR})
-foreach(lib spqr umfpack cholmod amd colamd suitesparseconfig)
-  find_library(SUITESPARSE_${lib}_LIBRARY ${lib} REQUIRED)
-  target_link_libraries(modeshaper_suitesparse INTERFACE ${SUITESPARSE_${lib}_LIBRARY})
-endforeach()
+include(cmake/modeshaperDependencies.cmake)
 target_include_directories(modeshaper
   PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -27,8 +15,7 @@ target_include_directories(modeshaper
   PRIVATE src)
 target_link_libraries(modeshaper
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenSSL::Crypto $<BUILD_INTERFACE:PkgConfig::IPOPT> $<BUILD_INTERFACE:NLopt::nlopt>
-    $<BUILD_INTERFACE:modeshaper_suitesparse>
+  PRIVATE OpenSSL::Crypto PkgConfig::IPOPT NLopt::nlopt modeshaper::suitesparse
     $<BUILD_INTERFACE:modeshaper_warnings>)
 set_target_properties(modeshaper PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
@@ -49,6 +36,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/modeshaperConfigVer
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/modeshaperConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/modeshaperConfigVersion.cmake
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmake/modeshaperDependencies.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modeshaper)
 
 if(MODESHAPER_BUILD_TESTS)
