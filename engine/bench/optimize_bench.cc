@@ -1,0 +1,87 @@
+// Time per trial per backend on the ch. VI pendulum (strict, tight), the 2x2x2 study, and the
+// SciPy SLSQP baseline of the same strict problem timed in the same run; the ratio is printed
+// as a counter (baseline seconds per trial / ours). MODESHAPER_OPTIMIZE_BENCH_TRIALS sets the
+// trials per configuration of the study (default 100, the thesis' count).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+#include <string>
+
+#include "modeshaper/optimize/spec.h"
+
+namespace modeshaper::optimize {
+namespace {
+
+Json Spec(const std::string& preset, const std::string& formulation, const std::string& backend) {
+  const double c = std::cos(std::numbers::pi / 4);
+  Json s = {{"model", {{"type", "pendulum_chain"}, {"links", 3}, {"actuated", {1, 2}}}},
+            {"targets", {{{"eigenvalue", {-0.1, std::numbers::pi / 2}}, {"positions", {{1, 0}, {c, c}, {0, 1}}}}}},
+            {"phi", -0.4},
+            {"formulation", formulation},
+            {"backend", backend},
+            {"bounds", {{"preset", preset}}}};
+  return s;
+}
+
+OptimizeSpec Read(const Json& s) { return ReadOptimizeSpec(Reader(s, "/spec")); }
+
+// Seconds per trial of tests/baselines/optimize_slsqp.py (run once per process).
+double BaselineSecondsPerTrial() {
+  static const double value = [] {
+    const char* root = std::getenv("MODESHAPER_SOURCE_DIR");
+    const std::string script = std::string(root ? root : ".") + "/tests/baselines/optimize_slsqp.py";
+    FILE* p = popen(("/usr/bin/python3 " + script + " 10 1 2>/dev/null").c_str(), "r");
+    if (p == nullptr) return std::nan("");
+    std::string out;
+    char buf[512];
+    while (fgets(buf, sizeof buf, p) != nullptr) out += buf;
+    if (pclose(p) != 0 || out.empty()) return std::nan("");
+    return Json::parse(out).value("seconds_per_trial", std::nan(""));
+  }();
+  return value;
+}
+
+void BM_Trial(benchmark::State& state, const std::string& backend) {
+  OptimizeSpec s = Read(Spec("tight", "strict", backend));
+  auto b = MakeBackend(s.backend);
+  int k = 0;
+  double j = 0;
+  for (auto _ : state) {
+    const TrialResult t = Optimize(s.problem, *b, s.solver, RandomStart(s.problem, 1, k++), JobContext());
+    j += t.figures.j_comp;
+    benchmark::DoNotOptimize(t.figures.j_comp);
+  }
+  state.counters["mean_j_comp"] = j / static_cast<double>(k);
+  const double baseline = BaselineSecondsPerTrial();
+  state.counters["slsqp_s_per_trial"] = baseline;
+  state.counters["speedup_vs_slsqp"] = benchmark::Counter(baseline * static_cast<double>(k), benchmark::Counter::kIsRate);
+}
+BENCHMARK_CAPTURE(BM_Trial, ipopt, std::string("ipopt"))->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, pattern_search, std::string("pattern_search"))->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, cobyla, std::string("cobyla"))->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+
+void BM_Study2x2x2(benchmark::State& state) {
+  const char* env = std::getenv("MODESHAPER_OPTIMIZE_BENCH_TRIALS");
+  const int trials = env ? std::atoi(env) : 100;
+  for (auto _ : state) {
+    for (const char* f : {"strict", "relaxed"})
+      for (const char* be : {"ipopt", "pattern_search"})
+        for (const char* preset : {"tight", "loose"}) {
+          OptimizeSpec s = Read(Spec(preset, f, be));
+          StudyOptions st;
+          st.random_trials = trials;
+          st.threads = 2;
+          auto b = MakeBackend(s.backend);
+          benchmark::DoNotOptimize(MonteCarlo(s.problem, *b, s.solver, st, JobContext()).summary.j_median);
+        }
+  }
+  state.counters["trials"] = 8.0 * trials;
+  state.counters["slsqp_s_for_same_count"] = BaselineSecondsPerTrial() * 8.0 * trials;
+}
+BENCHMARK(BM_Study2x2x2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+}  // namespace
+}  // namespace modeshaper::optimize
