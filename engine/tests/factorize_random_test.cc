@@ -67,9 +67,11 @@ TEST_P(KnownStructure, RecoversTheHiddenEntriesFromAPerturbedStart) {
   // Full rank at the solution: it is locally unique, so Newton lands on A~_true.
   EXPECT_LT((r.a - k.a).cwiseAbs().maxCoeff(), 1e-7 * std::max(1.0, k.a.cwiseAbs().maxCoeff()));
   // The fixed entries never move and the equalities hold.
-  for (int e = 0; e < n * n; ++e)
-    if (std::find(k.problem.structure.free.begin(), k.problem.structure.free.end(), e) == k.problem.structure.free.end())
+  for (int e = 0; e < n * n; ++e) {
+    if (std::find(k.problem.structure.free.begin(), k.problem.structure.free.end(), e) == k.problem.structure.free.end()) {
       EXPECT_EQ(r.a(e / n, e % n), k.a(e / n, e % n));
+    }
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, KnownStructure,
