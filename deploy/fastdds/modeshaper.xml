@@ -65,9 +65,9 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>8192</max_samples>
-          <max_instances>512</max_instances>
-          <max_samples_per_instance>16</max_samples_per_instance>
+          <max_samples>100000</max_samples>
+          <max_instances>100000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
       <times>
@@ -82,9 +82,9 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>16384</max_samples>
-          <max_instances>1024</max_instances>
-          <max_samples_per_instance>16</max_samples_per_instance>
+          <max_samples>100000</max_samples>
+          <max_instances>100000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
     </data_reader>

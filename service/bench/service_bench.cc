@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -83,8 +84,12 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
     auto* pong = participant->create_topic(kPongTopic, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     auto* pub = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     auto* sub = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    reader = sub->create_datareader_with_profile(echo ? ping : pong, modeshaper::bus::kRequestReaderProfile, this);
-    writer = pub->create_datawriter_with_profile(echo ? pong : ping, modeshaper::bus::kRequestWriterProfile, this);
+    reader = sub->create_datareader_with_profile(
+        echo ? ping : pong, echo ? modeshaper::bus::kRequestReaderProfile : modeshaper::bus::kStateReaderProfile, this);
+    // Requests with the request profile, replies with the keyed-state profile: the QoS the
+    // service uses for the same two hops.
+    writer = pub->create_datawriter_with_profile(
+        echo ? pong : ping, echo ? modeshaper::bus::kStateWriterProfile : modeshaper::bus::kRequestWriterProfile, this);
     if (!reader || !writer) throw std::runtime_error("bench endpoints");
   }
   ~Pair() override {
@@ -114,6 +119,8 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
         rtt_us.push_back(std::chrono::duration<double, std::micro>(now - it->second).count());
         sent.erase(it);
       }
+      // As the SDK does: release the answered request's instance.
+      writer->unregister_instance(&s, fdds::HANDLE_NIL);
       ++received;
       cv.notify_all();
     }
@@ -167,15 +174,17 @@ Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start sta
 }
 
 std::string SmallJob() {
-  // The smallest specify job: one oscillating pair of states, one harmonic, no simulation.
-  nlohmann::json job = {{"kind", "specify"},
-                        {"spec",
-                         {{"period", 6.283185307179586},
-                          {"harmonics", 1},
-                          {"damping_ratio", 0.01},
-                          {"trajectories",
-                           {{{"name", "x"}, {"waveform", "sine"}, {"amplitude", 1.0}, {"phase", 0.0}},
-                            {{"name", "v"}, {"waveform", "sine"}, {"amplitude", 1.0}, {"phase", 1.5707963267948966}}}}}}};
+  // A small job: the exact response of a damped oscillator, 11 samples (the engine needs about
+  // 0.2 ms for it on this machine; `modeshaper run` reports its wall_time_s).
+  nlohmann::json job = {
+      {"kind", "simulate"},
+      {"spec",
+       {{"system",
+         {{"a", {{"rows", 2}, {"cols", 2}, {"data", {0.0, 1.0, -1.0, -0.1}}}},
+          {"b", {{"rows", 2}, {"cols", 1}, {"data", {0.0, 1.0}}}}}},
+        {"forcing", {{{"omega", 0.5}, {"amplitude", {1.0}}}}},
+        {"duration", 1.0},
+        {"sample_rate", 10.0}}}};
   return job.dump();
 }
 
@@ -201,6 +210,7 @@ int main(int argc, char** argv) {
   // 1. Bare Fast DDS request/reply against an echo child process.
   const pid_t child = fork();
   if (child == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the benchmark
     execl("/proc/self/exe", argv[0], "echo", static_cast<char*>(nullptr));
     _exit(127);
   }

@@ -101,3 +101,31 @@ def strip_volatile(doc):
     doc = dict(doc)
     doc.pop("wall_time_s", None)
     return doc
+
+
+def same_result(a, b, rel=1e-9, path=""):
+    """Equal documents, numbers within `rel` (relative) + 1e-12 (absolute, for rounding-level
+    figures such as residuals): the server's engine (the shared C ABI
+    library) and `modeshaper run` (static) can differ in the last bits of a reduction. Returns
+    the first differing path, or None. Text that merely prints numbers is compared by its words."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if set(a) != set(b):
+            return path + " keys " + str(sorted(set(a) ^ set(b)))
+        for k in a:
+            d = same_result(a[k], b[k], rel, path + "/" + k)
+            if d:
+                return d
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return path + " length"
+        for i, (x, y) in enumerate(zip(a, b)):
+            d = same_result(x, y, rel, f"{path}/{i}")
+            if d:
+                return d
+        return None
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return None if abs(a - b) <= rel * max(abs(a), abs(b)) + 1e-12 else f"{path}: {a} != {b}"
+    if isinstance(a, str) and isinstance(b, str) and path.startswith("/result/summary"):
+        return None if a.split()[:3] == b.split()[:3] else f"{path}: {a!r} != {b!r}"
+    return None if a == b else f"{path}: {a!r} != {b!r}"

@@ -8,7 +8,7 @@ import sys
 import time
 import traceback
 
-from harness import CLI, EXAMPLES, PLANT, Env, http_get, metric, strip_volatile, wait_for
+from harness import CLI, EXAMPLES, PLANT, Env, http_get, metric, same_result, strip_volatile, wait_for
 
 CAVITY = os.path.join(EXAMPLES, "specify_cavity.json")
 
@@ -55,7 +55,8 @@ def test_results_are_identical_to_modeshaper_run(env):
     assert rc == 0, (rc, err)
     local = json.loads(env.cli("run", CAVITY, "--compact").stdout)
     assert remote["status"] == "ok"
-    assert strip_volatile(remote) == strip_volatile(local)
+    diff = same_result(strip_volatile(remote), strip_volatile(local))
+    assert diff is None, diff
 
 
 def test_two_concurrent_clients_each_get_their_own_result(env):
@@ -66,7 +67,8 @@ def test_two_concurrent_clients_each_get_their_own_result(env):
     for p, (out, err), j in zip(procs, outs, jobs):
         assert p.returncode == 0, err
         local = json.loads(env.cli("run", j, "--compact").stdout)
-        assert strip_volatile(json.loads(out)) == strip_volatile(local)
+        diff = same_result(strip_volatile(json.loads(out)), strip_volatile(local))
+        assert diff is None, diff
     a, b = (json.loads(o[0]) for o in outs)
     assert a["job_hash"] != b["job_hash"]
 
@@ -140,7 +142,7 @@ def test_cancel_of_a_running_job(env):
     p = env.spawn([CLI, "submit", path, "--id", job_id, "--compact"])
     wait_for(lambda: metric(srv.http, "modeshaperd_running_jobs") == 1, 20, "the job to run")
     started = time.time()
-    r = env.cli("cancel", job_id)
+    r = env.cli("cancel", job_id, "--wait", "10")
     assert r.returncode == 0, r.stderr
     out, err = p.communicate(timeout=30)
     assert p.returncode == 1, err

@@ -241,6 +241,11 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       std::lock_guard<std::mutex> lock(p->mu);
       if (p->done) continue;
       p->done = true;
+      // The answer proves the request arrived: release its instance so that the request
+      // writer's instance limit bounds jobs in flight, not jobs ever sent.
+      bus::JobRequest key;
+      key.job_id(r.job_id());
+      request_writer->unregister_instance(&key, fdds::HANDLE_NIL);
       Outcome o = FromSample(r);
       p->status.state = o.state;
       p->promise.set_value(std::move(o));
