@@ -13,4 +13,5 @@ werror=OFF
 if [ "${CI:-}" = "true" ]; then werror=ON; fi
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DMODESHAPER_WERROR=$werror
 cmake --build "$BUILD_DIR" -j "$JOBS"
-MODESHAPER_LIB_DIR="$PWD/$BUILD_DIR/engine" cargo build --release --workspace --locked -j "$JOBS"
+MODESHAPER_LIB_DIR="$PWD/$BUILD_DIR/engine" MODESHAPER_BUS_LIB_DIR="$PWD/$BUILD_DIR/service/bus" \
+  cargo build --release --workspace --locked -j "$JOBS"

@@ -37,12 +37,31 @@ echo "== submitting the cavity example (ch. IV) to the server"
   --out "$WORK/specify_cavity.result.json"
 "$CLI" summary "$WORK/specify_cavity.result.json"
 
-# == pendulum optimize job: when the `optimize` kind exists, submit the three-link pendulum
-# == example here the same way and load its design into the plant (--plant nonlinear shows the
-# == linear design on the nonlinear pendulum). Not available yet.
+echo "== submitting a three-link pendulum optimize job (ch. VI, third actuator removed)"
+"$CLI" submit schemas/examples/optimize_pendulum_strict_pattern.json --target demo --wait 60 --progress --summary \
+  --out "$WORK/optimize_pendulum.result.json"
+"$CLI" summary "$WORK/optimize_pendulum.result.json"
+# The optimised physical parameters and gains as a design for the nonlinear pendulum plant,
+# released from a 3-degree tilt of every link.
+/usr/bin/python3 - "$WORK/optimize_pendulum.result.json" schemas/examples/optimize_pendulum_strict_pattern.json \
+  "$WORK/pendulum_design.json" <<'PY'
+import json, math, sys
+result, job, out = (json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3])
+model = dict(job["spec"]["model"])
+model["parameters"] = result["result"]["best"]["parameters"]
+links = model["links"]
+tilt = math.radians(3.0)
+json.dump({"plant": "nonlinear", "model": model, "initial_state": [0.0] * links + [tilt] * links}, open(out, "w"))
+PY
 
 echo "== sending the design to the plant and watching its states"
 "$CLI" plant load "$WORK/specify_cavity.result.json" --plant demo-plant --wait 10
 "$CLI" plant start --plant demo-plant
 "$CLI" watch --plant demo-plant --count 15 --timeout 10
+"$CLI" plant stop --plant demo-plant
+
+echo "== the optimised pendulum on the nonlinear plant"
+"$CLI" plant load "$WORK/pendulum_design.json" --plant demo-plant --wait 10
+"$CLI" plant start --plant demo-plant
+"$CLI" watch --plant demo-plant --count 10 --timeout 10
 "$CLI" plant stop --plant demo-plant

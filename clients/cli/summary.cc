@@ -7,6 +7,30 @@
 #include "modeshaper/job.h"
 
 namespace modeshaper::cli {
+namespace {
+
+// A kind's summary is a list of lines, or an object of figures (printed key: value, nested
+// objects indented); anything else is printed as JSON.
+void PrintSummary(const Json& s, const std::string& indent) {
+  if (s.is_string()) {
+    std::cout << indent << s.get<std::string>() << "\n";
+  } else if (s.is_array()) {
+    for (const auto& line : s) PrintSummary(line, indent);
+  } else if (s.is_object()) {
+    for (auto it = s.begin(); it != s.end(); ++it) {
+      if (it->is_object()) {
+        std::cout << indent << it.key() << ":\n";
+        PrintSummary(*it, indent + "  ");
+      } else {
+        std::cout << indent << it.key() << ": " << (it->is_string() ? it->get<std::string>() : it->dump()) << "\n";
+      }
+    }
+  } else {
+    std::cout << indent << s.dump() << "\n";
+  }
+}
+
+}  // namespace
 
 int Summary(const std::vector<std::string>& args) {
   if (args.size() != 1) {
@@ -39,10 +63,8 @@ int Summary(const std::vector<std::string>& args) {
               << "\n";
     return 1;
   }
-  const Json& res = r["result"];
-  if (res.contains("summary")) {
-    for (const auto& line : res["summary"]) std::cout << "  " << line.get<std::string>() << "\n";
-  }
+  const Json& res = r.value("result", Json::object());
+  if (res.contains("summary")) PrintSummary(res["summary"], "  ");
   return 0;
 }
 

@@ -12,4 +12,4 @@ ninja -C "$BUILD" -j2 modeshaper_cli modeshaper_plant modeshaper_bus modeshaper_
 MODESHAPER_LIB_DIR="$BUILD/engine" MODESHAPER_BUS_LIB_DIR="$BUILD/service/bus" \
   cargo build -j2 --release -p modeshaperd --manifest-path "$ROOT/Cargo.toml" 2>/dev/null
 export MODESHAPER_BUILD="$BUILD"
-exec timeout --kill-after=10 900 python3 "$ROOT/tests/e2e/test_service.py" "$@"
+exec timeout --kill-after=10 900 /usr/bin/python3 "$ROOT/tests/e2e/test_service.py" "$@"

@@ -78,6 +78,10 @@ class SchemaConformance(unittest.TestCase):
                 envelope.validate(result)
                 self.assertEqual(result["status"], "ok")
                 validator(f"{kind}.result.schema.json").validate(result["result"])
+                # Regression: `summary` aborted on a kind whose summary is an object (optimize).
+                code, text, err = run_cli("summary", "-", stdin=out)
+                self.assertEqual(code, 0, f"summary of {path.name}: {err[:2000]}")
+                self.assertIn(f"{kind}: ok", text)
 
     def test_error_results_conform_to_the_envelope(self):
         envelope = validator("common.schema.json", "#/$defs/result_envelope")
