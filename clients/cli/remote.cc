@@ -3,6 +3,8 @@
 // error, 3 no answer (no server, timeout).
 #include "remote.h"
 
+#include <filesystem>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -20,6 +22,7 @@
 
 #include "modeshaper/sdk/client.h"
 #include "modeshaper/sdk/plant.h"
+#include "report_command.h"
 
 namespace modeshaper::cli {
 namespace {
@@ -30,7 +33,7 @@ constexpr int kOk = 0, kJobFailed = 1, kUsage = 2, kNoAnswer = 3;
 
 struct Args {
   std::vector<std::string> positional;
-  std::string target, id, out, plant = "plant", client_id;
+  std::string target, id, out, plant = "plant", client_id, report;
   double timeout_s = 60, deadline_s = 0, wait_s = 2;
   long count = 0;
   int retries = 1;
@@ -55,6 +58,7 @@ bool Parse(const std::vector<std::string>& in, Args* a) {
     if (f == "--target" && has) a->target = in[++i];
     else if (f == "--id" && has) a->id = in[++i];
     else if (f == "--out" && has) a->out = in[++i];
+    else if (f == "--report" && has) a->report = in[++i];
     else if (f == "--plant" && has) a->plant = in[++i];
     else if (f == "--client-id" && has) a->client_id = in[++i];
     else if (f == "--timeout" && has) { if (!Number(f, in[++i], &a->timeout_s)) return false; }
@@ -164,10 +168,24 @@ int Submit(const Args& a) {
     }
   }
   if (a.progress) so.progress = DrawBar;
+  // --report DIR: the result goes to a file (--out, or DIR/result.json) and is rendered there.
+  Args emit = a;
+  if (!a.report.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(a.report, ec);
+    if (emit.out.empty()) emit.out = (std::filesystem::path(a.report) / "result.json").string();
+  }
   sdk::Client client(ClientOpts(a, true));
   sdk::Outcome o = client.Run(text, so, Ms(a.timeout_s), std::max(a.retries, 1));
   if (a.progress) std::cerr << "\n";
-  return Emit(o, a);
+  const int rc = Emit(o, emit);
+  if (rc != 0 || a.report.empty()) return rc;
+  std::vector<std::string> report_args = {emit.out, "--out", a.report};
+  if (a.positional[0] != "-") {
+    report_args.push_back("--job");
+    report_args.push_back(a.positional[0]);
+  }
+  return Report(report_args, "modeshaper");
 }
 
 std::optional<sdk::JobId> IdArg(const Args& a, const char* usage) {
@@ -308,6 +326,7 @@ int Plant(const Args& a) {
 void RemoteUsage() {
   std::cerr << "       modeshaper submit JOB.json|- [--target ID] [--id HEX] [--deadline S] [--timeout S]\n"
                "                         [--retries N] [--out FILE] [--compact] [--progress] [--summary]\n"
+               "                         [--report DIR]  (render the result's figures and page into DIR)\n"
                "                         (--summary with --out: service lines on stdout, result in FILE)\n"
                "       modeshaper status JOB_ID [--wait S] [--summary]\n"
                "       modeshaper cancel JOB_ID [--target ID]\n"

@@ -59,6 +59,18 @@ def test_results_are_identical_to_modeshaper_run(env):
     assert diff is None, diff
 
 
+def test_submit_with_report_renders_the_result(env):
+    env.server("s1")
+    out = os.path.join(env.dir, "report")
+    r = env.cli("submit", CAVITY, "--report", out, timeout=120)
+    assert r.returncode == 0, r.stderr
+    result = json.load(open(os.path.join(out, "result.json")))
+    assert result["status"] == "ok"
+    page = open(os.path.join(out, "index.html")).read()
+    pngs = [f for f in os.listdir(out) if f.endswith(".png")]
+    assert pngs and all(f in page for f in pngs), pngs
+
+
 def test_two_concurrent_clients_each_get_their_own_result(env):
     env.server("s1", workers=2)
     jobs = [env.write(f"job{i}.json", small_job(0.001 * (i + 1))) for i in range(2)]
