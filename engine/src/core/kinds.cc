@@ -3,7 +3,7 @@
 namespace modeshaper::internal {
 
 std::vector<JobKind> BuiltinKinds() {
-  return {SpecifyKind(), SimulateKind(), FactorizeKind(), RealizeKind(), OptimizeKind(), InverseDynamicsKind(), ShapeabilityKind()};
+  return {SpecifyKind(), SimulateKind(), FactorizeKind(), RealizeKind(), OptimizeKind(), InverseDynamicsKind(), ShapeabilityKind(), ParetoKind()};
 }
 
 }  // namespace modeshaper::internal

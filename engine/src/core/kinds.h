@@ -13,6 +13,7 @@ JobKind FactorizeKind();
 JobKind RealizeKind();
 JobKind InverseDynamicsKind();
 JobKind ShapeabilityKind();
+JobKind ParetoKind();
 
 std::vector<JobKind> BuiltinKinds();
 

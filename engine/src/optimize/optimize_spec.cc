@@ -314,6 +314,7 @@ OptimizeSpec ReadOptimizeSpec(const Reader& spec) {
   }
   ReadBounds(spec, *p.model, &p);
   CheckProblem(p, spec.path());
+  CheckPhiBelowTargets(p, spec.path());
   ReadBackend(spec, &s);
   s.solver.time_limit_s = spec.Number("trial_time_limit_s", 0.0);
   if (!(s.solver.time_limit_s >= 0)) spec.At("trial_time_limit_s").Fail("must be >= 0");

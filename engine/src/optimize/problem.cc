@@ -31,6 +31,16 @@ std::string_view ToString(Norm n) {
 
 bool IsSmooth(Norm n) { return n == Norm::kFrobenius || n == Norm::kTwo; }
 
+void CheckPhiBelowTargets(const OptimizeProblem& p, const std::string& path) {
+  double min_re = std::numeric_limits<double>::infinity();
+  for (const auto& t : p.targets) min_re = std::min(min_re, t.eigenvalue.real());
+  if (!(p.phi < min_re)) {
+    throw JobError(ErrorCode::kInvalidSpec, path + "/phi",
+                   "/phi = " + Num(p.phi) + ": must be below the real part of every target (least is " + Num(min_re) +
+                       "), or the unspecified modes would not be the fast ones");
+  }
+}
+
 void CheckProblem(const OptimizeProblem& p, const std::string& path) {
   if (!p.model) throw JobError(ErrorCode::kInvalidSpec, path + "/model", "no model");
   const int n = p.model->states();
@@ -40,7 +50,6 @@ void CheckProblem(const OptimizeProblem& p, const std::string& path) {
                    "/targets: " + std::to_string(p.targets.size()) + " eigenstates (conjugates included) for a model with " +
                        std::to_string(n) + " states");
   }
-  double min_re = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < p.targets.size(); ++k) {
     const auto& t = p.targets[k];
     if (t.eigenvector.size() != n) {
@@ -49,14 +58,8 @@ void CheckProblem(const OptimizeProblem& p, const std::string& path) {
                          " entries, the model has " + std::to_string(n) + " states");
     }
     if (!(t.eigenvector.norm() > 0)) throw JobError(ErrorCode::kZeroEigenvector, path + "/targets", "a target eigenvector is zero");
-    min_re = std::min(min_re, t.eigenvalue.real());
   }
   if (!std::isfinite(p.phi)) throw JobError(ErrorCode::kNonFinite, path + "/phi", "/phi must be finite");
-  if (!(p.phi < min_re)) {
-    throw JobError(ErrorCode::kInvalidSpec, path + "/phi",
-                   "/phi = " + Num(p.phi) + ": must be below the real part of every target (least is " + Num(min_re) +
-                       "), or the unspecified modes would not be the fast ones");
-  }
   if (p.design.empty()) throw JobError(ErrorCode::kInvalidSpec, path + "/bounds", "no design variables: every parameter is fixed");
   if (p.bounds.size() != p.design.size()) throw JobError(ErrorCode::kInternal, path + "/bounds", "bounds and design variables differ in number");
   for (std::size_t k = 0; k < p.design.size(); ++k) {

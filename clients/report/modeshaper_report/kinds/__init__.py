@@ -17,6 +17,7 @@ RENDERERS = {
     "optimize": "optimize",
     "inverse_dynamics": "inverse_dynamics",
     "shapeability": "shapeability",
+    "pareto": "pareto",
 }
 
 

@@ -54,9 +54,13 @@ struct OptimizeProblem {
   double relaxed_eigenvalue_lower = -10;  // eq. 92: box for the free real eigenvalues
 };
 
-// Checks the problem's internal consistency (sizes, bounds, phi below every target) and throws
-// JobError naming `path` + the field; the kind calls it on the parsed spec.
+// Checks the problem's internal consistency (sizes, finite phi, bounds) and throws JobError
+// naming `path` + the field; the solvers call it.
 void CheckProblem(const OptimizeProblem& p, const std::string& path);
+// The optimize job's rule that phi lies below every target's real part (so the unspecified
+// modes are the fast ones). The spec reader applies it; an epsilon-constraint sweep over J2
+// (pareto) deliberately goes past it.
+void CheckPhiBelowTargets(const OptimizeProblem& p, const std::string& path);
 
 // The full parameter vector for given design-variable values.
 Eigen::VectorXd FullParameters(const OptimizeProblem& p, const Eigen::VectorXd& design_values);
