@@ -16,6 +16,7 @@
 
 #include "modeshaper/job.h"
 #include "modeshaper/version.h"
+#include "read_input.h"
 #include "remote.h"
 #include "report_command.h"
 #include "summary.h"
@@ -32,17 +33,6 @@ void Usage() {
                "       modeshaper kinds\n"
                "       modeshaper version\n";
   modeshaper::cli::RemoteUsage();
-}
-
-bool ReadAll(const std::string& path, std::string* text) {
-  if (path == "-") {
-    text->assign(std::istreambuf_iterator<char>(std::cin), {});
-    return true;
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  text->assign(std::istreambuf_iterator<char>(in), {});
-  return true;
 }
 
 int Emit(const modeshaper::Json& result, const std::string& out_path, bool compact) {
@@ -78,19 +68,11 @@ int Run(const std::vector<std::string>& args, bool validate_only) {
     return kUsage;
   }
   std::string text;
-  if (!ReadAll(job_path, &text)) {
+  if (!modeshaper::cli::ReadInput(job_path, &text)) {
     std::cerr << "modeshaper: cannot read " << job_path << "\n";
     return kUsage;
   }
-  if (validate_only) {
-    modeshaper::Json job = modeshaper::Json::parse(text, nullptr, false);
-    if (job.is_discarded()) {
-      return Emit({{"engine_version", MODESHAPER_VERSION}, {"status", "error"},
-                   {"error", modeshaper::ErrorJson({modeshaper::ErrorCode::kInvalidJson, "job text is not valid JSON", ""})}},
-                  out_path, compact);
-    }
-    return Emit(modeshaper::ValidateJob(job), out_path, compact);
-  }
+  if (validate_only) return Emit(modeshaper::ValidateJobText(text), out_path, compact);
   modeshaper::JobContext::ProgressFn fn;
   if (progress) {
     fn = [](double f, std::string_view stage) {

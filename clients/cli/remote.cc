@@ -22,6 +22,7 @@
 
 #include "modeshaper/sdk/client.h"
 #include "modeshaper/sdk/plant.h"
+#include "read_input.h"
 #include "report_command.h"
 
 namespace modeshaper::cli {
@@ -80,17 +81,6 @@ bool Parse(const std::vector<std::string>& in, Args* a) {
 }
 
 milliseconds Ms(double s) { return milliseconds(static_cast<long long>(s * 1000)); }
-
-bool ReadAll(const std::string& path, std::string* text) {
-  if (path == "-") {
-    text->assign(std::istreambuf_iterator<char>(std::cin), {});
-    return true;
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  text->assign(std::istreambuf_iterator<char>(in), {});
-  return true;
-}
 
 // The result document a client sees: the engine's own result, or the engine's error format
 // for errors that never reached the engine, so that `submit` and `run` print the same thing.
@@ -153,7 +143,7 @@ int Submit(const Args& a) {
     return kUsage;
   }
   std::string text;
-  if (!ReadAll(a.positional[0], &text)) {
+  if (!ReadInput(a.positional[0], &text)) {
     std::cerr << "modeshaper: cannot read " << a.positional[0] << "\n";
     return kUsage;
   }
@@ -294,7 +284,7 @@ int Plant(const Args& a) {
   std::string design;
   if (what == "load" && a.positional.size() == 2) {
     action = sdk::PlantAction::kLoad;
-    if (!ReadAll(a.positional[1], &design)) {
+    if (!ReadInput(a.positional[1], &design)) {
       std::cerr << "modeshaper: cannot read " << a.positional[1] << "\n";
       return kUsage;
     }

@@ -5,6 +5,7 @@
 #include <iterator>
 
 #include "modeshaper/job.h"
+#include "read_input.h"
 
 namespace modeshaper::cli {
 namespace {
@@ -38,15 +39,9 @@ int Summary(const std::vector<std::string>& args) {
     return 2;
   }
   std::string text;
-  if (args[0] == "-") {
-    text.assign(std::istreambuf_iterator<char>(std::cin), {});
-  } else {
-    std::ifstream in(args[0], std::ios::binary);
-    if (!in) {
-      std::cerr << "modeshaper: cannot read " << args[0] << "\n";
-      return 2;
-    }
-    text.assign(std::istreambuf_iterator<char>(in), {});
+  if (!ReadInput(args[0], &text)) {
+    std::cerr << "modeshaper: cannot read " << args[0] << "\n";
+    return 2;
   }
   const Json r = Json::parse(text, nullptr, false);
   if (r.is_discarded() || !r.is_object() || !r.contains("status")) {

@@ -72,6 +72,7 @@ Json ValidateJob(const Json& job);
 // Same, from text (reports invalid JSON as a typed error).
 Json RunJobText(std::string_view text, const JobContext::ProgressFn& progress = {},
                 const std::atomic<int>* cancel_flag = nullptr);
+Json ValidateJobText(std::string_view text);
 
 Json ErrorJson(const Error& error);
 

@@ -72,16 +72,7 @@ char* ms_run_job(const char* job_json, size_t length, ms_progress_fn progress, v
 char* ms_validate_job(const char* job_json, size_t length) {
   try {
     if (job_json == nullptr) return Dup(InternalError("ms_validate_job: job_json is NULL"));
-    modeshaper::Json job = modeshaper::Json::parse(std::string_view(job_json, length), nullptr, false);
-    if (job.is_discarded()) {
-      return Dup(modeshaper::Json{{"engine_version", MODESHAPER_VERSION},
-                                  {"status", "error"},
-                        {"wall_time_s", 0.0},
-                                  {"error", modeshaper::ErrorJson({modeshaper::ErrorCode::kInvalidJson,
-                                                                   "job text is not valid JSON", ""})}}
-                     .dump());
-    }
-    return Dup(Dump(modeshaper::ValidateJob(job)));
+    return Dup(Dump(modeshaper::ValidateJobText(std::string_view(job_json, length))));
   } catch (const std::exception& e) {
     return Dup(InternalError(e.what()));
   } catch (...) {

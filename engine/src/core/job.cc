@@ -155,22 +155,27 @@ Json RunJob(const Json& job, const JobContext::ProgressFn& progress,
   return out;
 }
 
+namespace {
+
+// The result for text that is not JSON at all (an object that is not a job is RunJob's to judge).
+Json InvalidJsonResult() {
+  return {{"engine_version", MODESHAPER_VERSION},
+          {"status", "error"},
+          {"wall_time_s", 0.0},
+          {"error", ErrorJson({ErrorCode::kInvalidJson, "job text is not valid JSON", ""})}};
+}
+
+}  // namespace
+
 Json RunJobText(std::string_view text, const JobContext::ProgressFn& progress,
                 const std::atomic<int>* cancel_flag) {
   Json job = Json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (job.is_discarded()) {
-    return {{"engine_version", MODESHAPER_VERSION},
-            {"status", "error"},
-            {"wall_time_s", 0.0},
-            {"error", ErrorJson({ErrorCode::kInvalidJson, "job text is not valid JSON", ""})}};
-  }
-  if (!job.is_object()) {
-    return {{"engine_version", MODESHAPER_VERSION},
-            {"status", "error"},
-            {"wall_time_s", 0.0},
-            {"error", ErrorJson({ErrorCode::kInvalidSpec, "job: expected an object", ""})}};
-  }
-  return RunJob(job, progress, cancel_flag);
+  return job.is_discarded() ? InvalidJsonResult() : RunJob(job, progress, cancel_flag);
+}
+
+Json ValidateJobText(std::string_view text) {
+  Json job = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+  return job.is_discarded() ? InvalidJsonResult() : ValidateJob(job);
 }
 
 }  // namespace modeshaper
