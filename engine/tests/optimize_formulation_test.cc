@@ -57,6 +57,41 @@ INSTANTIATE_TEST_SUITE_P(Pendulum, FormulationGradients,
                          ::testing::Combine(::testing::Values("strict", "relaxed"), ::testing::Values("frobenius", "two"),
                                             ::testing::Values("[1,2]", "[1,2,3]")));
 
+// A~ affine in the entries makes f = |R|^2 / 2 quadratic: the Gauss-Newton Hessian is exact
+// and must match central differences of the exact gradient.
+TEST(StrictFormulation, GaussNewtonHessianIsExactForAnAffineModel) {
+  OptimizeSpec s = Read(Json::parse(R"({"model": {"type": "affine", "a0": {"rows": 2, "cols": 2, "data": [0, 1, 0, 0]},
+      "free": [[2, 1], [2, 2]]}, "targets": [{"eigenvalue": [-0.5, 2], "eigenvector": [[1, 0], [-0.5, 2]]}],
+      "phi": -1, "bounds": {"groups": {"entry": [-10, 10]}}})"));
+  internal::DesignNlp nlp(s.problem, "/spec");
+  ASSERT_TRUE(nlp.gauss_newton());
+  const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 3, 0));
+  NlpPoint p;
+  ASSERT_TRUE(nlp.Evaluate(x, true, &p));
+  ASSERT_EQ(p.hessian.rows(), nlp.variables());
+  for (int i = 0; i < nlp.variables(); ++i) {
+    Eigen::VectorXd xp = x, xm = x;
+    xp(i) += 1e-5;
+    xm(i) -= 1e-5;
+    NlpPoint a, b;
+    ASSERT_TRUE(nlp.Evaluate(xp, true, &a));
+    ASSERT_TRUE(nlp.Evaluate(xm, true, &b));
+    const Eigen::VectorXd col = (a.grad - b.grad) / 2e-5;
+    EXPECT_LT((col - p.hessian.col(i)).norm(), 1e-6 * std::max(1.0, col.norm())) << i;
+  }
+}
+
+TEST(StrictFormulation, ObjectiveAloneMatchesEvaluate) {
+  OptimizeSpec s = Read(PendulumSpec());
+  internal::DesignNlp nlp(s.problem, "/spec");
+  const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 4, 0));
+  NlpPoint p;
+  double f = 0;
+  ASSERT_TRUE(nlp.Evaluate(x, false, &p));
+  ASSERT_TRUE(nlp.EvaluateObjective(x, &f));
+  EXPECT_DOUBLE_EQ(f, p.f);
+}
+
 TEST(StrictFormulation, HasOneConstraintPerUnspecifiedEigenvalue) {
   OptimizeSpec s = Read(PendulumSpec());
   internal::DesignNlp nlp(s.problem, "/spec");

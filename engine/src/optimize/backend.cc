@@ -26,6 +26,10 @@ bool SolverOptions::IsValid(std::string* why) const {
   if (!(ipopt.constraint_tolerance > 0)) return fail("ipopt.constraint_tolerance: must be > 0");
   if (ipopt.max_iterations < 0) return fail("ipopt.max_iterations = " + std::to_string(ipopt.max_iterations) + ": must be >= 0");
   if (ipopt.lbfgs_memory < 1) return fail("ipopt.lbfgs_memory = " + std::to_string(ipopt.lbfgs_memory) + ": must be >= 1");
+  if (!(ipopt.acceptable_tolerance > 0)) return fail("ipopt.acceptable_tolerance: must be > 0");
+  if (ipopt.acceptable_iterations < 0 || ipopt.stall_iterations < 0) return fail("ipopt.acceptable_iterations / stall_iterations: must be >= 0");
+  if (!(ipopt.stall_tolerance >= 0)) return fail("ipopt.stall_tolerance: must be >= 0");
+  if (polish_iterations < 0) return fail("polish_iterations = " + std::to_string(polish_iterations) + ": must be >= 0");
   if (!(pattern.initial_mesh > 0 && pattern.initial_mesh <= 1)) return fail("pattern.initial_mesh: must be in (0, 1]");
   if (!(pattern.expansion >= 1)) return fail("pattern.expansion = " + std::to_string(pattern.expansion) + ": must be >= 1");
   if (!(pattern.contraction > 0 && pattern.contraction < 1)) return fail("pattern.contraction: must be in (0, 1)");

@@ -89,6 +89,44 @@ Eigen::VectorXd DesignNlp::ChainToReduced(const Eigen::SparseMatrix<double>& jac
   return map_.t().transpose() * g_design;
 }
 
+Eigen::MatrixXd DesignNlp::ReducedJacobian(const Eigen::SparseMatrix<double>& jac) const {
+  std::vector<int> column(static_cast<std::size_t>(jac.cols()), -1);
+  for (std::size_t k = 0; k < problem_.design.size(); ++k) column[static_cast<std::size_t>(problem_.design[k])] = static_cast<int>(k);
+  Eigen::MatrixXd jd = Eigen::MatrixXd::Zero(jac.rows(), static_cast<Eigen::Index>(problem_.design.size()));
+  for (int outer = 0; outer < jac.outerSize(); ++outer)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(jac, outer); it; ++it) {
+      const int c = column[static_cast<std::size_t>(it.col())];
+      if (c >= 0) jd(it.row(), c) += it.value();
+    }
+  return jd * map_.t();
+}
+
+Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eigen::MatrixXcd& xs) const {
+  // dR(i, c)/dy = sum_k dA(i, k)/dy X(k, c): block i of day's rows, times X^T.
+  const auto n = xs.rows();
+  const auto ny = day.cols();
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(ny, ny);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::MatrixXcd rows = xs.transpose() * day.middleRows(i * n, n).cast<std::complex<double>>();
+    h.noalias() += (rows.adjoint() * rows).real();
+  }
+  return h;
+}
+
+bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
+  if (problem_.formulation != Formulation::kStrict) {
+    NlpPoint p;
+    if (!Evaluate(x, false, &p)) return false;
+    *f = p.f;
+    return true;
+  }
+  const Eigen::MatrixXd a = problem_.model->ClosedLoop(ToParameters(x));
+  if (!a.allFinite()) return false;
+  const double j = MatrixNorm(Residual(a, targets_.x, targets_.lambda), problem_.norm);
+  *f = 0.5 * j * j;
+  return std::isfinite(*f);
+}
+
 bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
   const int ny = map_.reduced();
   const Eigen::VectorXd y = x.head(ny);
@@ -102,6 +140,7 @@ bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* o
   out->c.resize(constraints());
   for (int k = 0; k < nlin; ++k) out->c(k) = design(map_.dependent()[static_cast<std::size_t>(k)]);
   if (derivatives) {
+    out->hessian.resize(0, 0);
     out->grad.setZero(variables());
     out->jac.setZero(constraints(), variables());
     for (int k = 0; k < nlin; ++k) out->jac.row(k).head(ny) = map_.t().row(map_.dependent()[static_cast<std::size_t>(k)]);
@@ -109,7 +148,7 @@ bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* o
   const bool ok = problem_.formulation == Formulation::kStrict ? EvaluateStrict(y, d, derivatives, out)
                                                                : EvaluateRelaxed(x, d, derivatives, out);
   return ok && std::isfinite(out->f) && out->c.allFinite() &&
-         (!derivatives || (out->grad.allFinite() && out->jac.allFinite()));
+         (!derivatives || (out->grad.allFinite() && out->jac.allFinite() && out->hessian.allFinite()));
 }
 
 bool DesignNlp::EvaluateStrict(const Eigen::VectorXd&, const models::Derivatives& d, bool derivatives,
@@ -117,6 +156,7 @@ bool DesignNlp::EvaluateStrict(const Eigen::VectorXd&, const models::Derivatives
   const Eigen::MatrixXcd r = Residual(d.a, targets_.x, targets_.lambda);
   const double j = MatrixNorm(r, problem_.norm);
   out->f = 0.5 * j * j;  // eq. 90 minimised as J1^2 / 2: same minimiser, smooth at J1 = 0
+  if (derivatives && gauss_newton()) out->hessian = GaussNewtonInY(ReducedJacobian(d.jacobian), targets_.x);
   if (unspecified_ == 0) {
     if (derivatives) out->grad.head(map_.reduced()) = ChainToReduced(d.jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
     return true;
@@ -164,6 +204,29 @@ bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivati
   if (!derivatives) return true;
   const Eigen::MatrixXcd g = HalfSquareGradient(r, problem_.norm);
   out->grad.head(ny) = ChainToReduced(d.jacobian, GradientInA(g, xs));
+  if (gauss_newton()) {
+    // Jr columns: y (dA~ xs), then per free state k: lambda_k (-v_k) and its raw vector u_k
+    // ((A~ - lambda_k I)(I - v v^T) / |u_k|); the free states' residual columns are real.
+    const int nv = variables();
+    const Eigen::MatrixXd day = ReducedJacobian(d.jacobian);
+    Eigen::MatrixXcd jr = Eigen::MatrixXcd::Zero(static_cast<Eigen::Index>(n) * (m + unspecified_), nv);
+    const int cols = m + unspecified_;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::MatrixXcd rows = xs.transpose() * day.middleRows(static_cast<Eigen::Index>(i) * n, n).cast<std::complex<double>>();
+      for (int c = 0; c < cols; ++c) jr.row(i * cols + c).head(ny) = rows.row(c);
+    }
+    for (int k = 0; k < unspecified_; ++k) {
+      const Eigen::VectorXd vt = xs.col(m + k).real();
+      const Eigen::MatrixXd dr_du = (d.a - x(ny + k) * Eigen::MatrixXd::Identity(n, n)) *
+                                    (Eigen::MatrixXd::Identity(n, n) - vt * vt.transpose()) / norms(k);
+      for (int i = 0; i < n; ++i) {
+        const int row = i * cols + m + k;
+        jr(row, ny + k) = -vt(i);
+        jr.row(row).segment(ny + unspecified_ + k * n, n) = dr_du.row(i).cast<std::complex<double>>();
+      }
+    }
+    out->hessian = (jr.adjoint() * jr).real();
+  }
   for (int k = 0; k < unspecified_; ++k) {
     const Eigen::VectorXd vt = xs.col(m + k).real();
     const Eigen::VectorXd gk = g.col(m + k).real();  // the residual of a real eigenstate is real

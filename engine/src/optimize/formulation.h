@@ -44,6 +44,10 @@ class DesignNlp : public Nlp {
   const Eigen::VectorXd& scale() const override { return scale_; }
   bool smooth() const override { return IsSmooth(problem_.norm); }
   bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const override;
+  // J^2/2 in the Frobenius norm is half a squared residual (the 2-norm's is not).
+  bool gauss_newton() const override { return problem_.norm == Norm::kFrobenius; }
+  // Strict: the residual alone, without the eigen-decomposition the constraints need.
+  bool EvaluateObjective(const Eigen::VectorXd& x, double* f) const override;
 
   // Nlp point for a full model parameter vector (relaxed: free eigenstates from A~ itself).
   Eigen::VectorXd FromParameters(const Eigen::VectorXd& full) const;
@@ -55,6 +59,10 @@ class DesignNlp : public Nlp {
   int LinearCount() const { return static_cast<int>(map_.dependent().size()); }
   // d f / d y for a gradient in A~ (N x N) via the model's exact d vec(A~)/dp.
   Eigen::VectorXd ChainToReduced(const Eigen::SparseMatrix<double>& jac, const Eigen::MatrixXd& w) const;
+  // d vec(A~) / dy, N^2 x reduced (row-major vec), dense.
+  Eigen::MatrixXd ReducedJacobian(const Eigen::SparseMatrix<double>& jac) const;
+  // Gauss-Newton Hessian Re(Jr^H Jr) of |A~ Xs - Xs Ls|_F^2 / 2 in y, for dA~/dy = day.
+  Eigen::MatrixXd GaussNewtonInY(const Eigen::MatrixXd& day, const Eigen::MatrixXcd& xs) const;
   bool EvaluateStrict(const Eigen::VectorXd& y, const models::Derivatives& d, bool derivatives, NlpPoint* out) const;
   bool EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivatives& d, bool derivatives, NlpPoint* out) const;
 

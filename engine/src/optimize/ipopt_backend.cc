@@ -19,14 +19,15 @@ double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kIpoptInf : -kI
 
 class NlpAdapter : public Ipopt::TNLP {
  public:
-  NlpAdapter(const Nlp& nlp, const Eigen::VectorXd& x0, const StopWatch& watch)
-      : nlp_(nlp), x0_(x0), watch_(watch), cache_(nlp) {}
+  NlpAdapter(const Nlp& nlp, const Eigen::VectorXd& x0, const StopWatch& watch, bool gauss_newton,
+             const IpoptOptions& o)
+      : nlp_(nlp), x0_(x0), watch_(watch), cache_(nlp), gauss_newton_(gauss_newton), o_(o) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& style) override {
     n = nlp_.variables();
     m = nlp_.constraints();
     nnz_jac_g = n * m;  // dense: the problems are small
-    nnz_h_lag = 0;
+    nnz_h_lag = gauss_newton_ ? n * (n + 1) / 2 : 0;  // dense lower triangle
     style = C_STYLE;
     return true;
   }
@@ -86,6 +87,28 @@ class NlpAdapter : public Ipopt::TNLP {
     return true;
   }
 
+  // Gauss-Newton: obj_factor Re(Jr^H Jr); the constraints' curvature is taken as zero (the
+  // linear ones have none; the eigenvalues' is not available).
+  bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index, const Number*, bool, Index, Index* rows,
+              Index* cols, Number* values) override {
+    if (!gauss_newton_) return false;
+    if (values == nullptr) {
+      Index k = 0;
+      for (Index i = 0; i < n; ++i)
+        for (Index j = 0; j <= i; ++j, ++k) {
+          rows[k] = i;
+          cols[k] = j;
+        }
+      return true;
+    }
+    const NlpPoint* p = cache_.Get(Map(x, n), true);
+    if (p == nullptr || p->hessian.rows() != n) return false;
+    Index k = 0;
+    for (Index i = 0; i < n; ++i)
+      for (Index j = 0; j <= i; ++j, ++k) values[k] = obj_factor * p->hessian(i, j);
+    return true;
+  }
+
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_l, const Number* z_u, Index m,
                          const Number*, const Number* lambda, Number, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
@@ -95,11 +118,28 @@ class NlpAdapter : public Ipopt::TNLP {
     lambda_ = m > 0 ? Eigen::VectorXd(Map(lambda, m)) : Eigen::VectorXd();
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number, Number,
-                             Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj, Number inf_pr, Number, Number, Number,
+                             Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
-    return !watch_.ShouldStop();  // false asks Ipopt to stop: the job's cancel flag or deadline
+    if (watch_.ShouldStop()) return false;  // false asks Ipopt to stop: the job's cancel flag or deadline
+    // Stall rule: feasible, and f has fallen by less than stall_tolerance (relative) over the
+    // last stall_iterations iterations. Ipopt's own tests never fire on the flat, degenerate
+    // valleys of these problems (relaxed: eigenvector scale; under-actuated: active phi).
+    if (mode != Ipopt::RegularMode || o_.stall_iterations <= 0) return true;
+    const bool feasible = inf_pr <= o_.constraint_tolerance;
+    history_.push_back(feasible ? obj : std::numeric_limits<double>::quiet_NaN());
+    const auto k = static_cast<std::size_t>(o_.stall_iterations);
+    if (history_.size() <= k || !feasible) return true;
+    const double before = history_[history_.size() - 1 - k];
+    if (std::isnan(before)) return true;
+    if (before - obj <= o_.stall_tolerance * std::max(std::abs(obj), 1e-300)) {
+      stalled_ = true;
+      return false;
+    }
+    return true;
   }
+  bool stalled() const { return stalled_; }
 
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& z_lower() const { return z_l_; }
@@ -115,6 +155,10 @@ class NlpAdapter : public Ipopt::TNLP {
   Eigen::VectorXd x0_;
   const StopWatch& watch_;
   PointCache cache_;
+  bool gauss_newton_;
+  const IpoptOptions& o_;
+  std::vector<double> history_;  // f per regular iteration, NaN when infeasible
+  bool stalled_ = false;
   Eigen::VectorXd x_, z_l_, z_u_, lambda_;
   int iterations_ = 0;
 };
@@ -169,7 +213,8 @@ class IpoptBackend : public Backend {
                SolverResult* result) const override {
     const IpoptOptions& o = options.ipopt;
     StopWatch watch(ctx, options.time_limit_s);
-    Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(nlp, x0, watch);
+    const bool gauss_newton = o.hessian == IpoptOptions::Hessian::kGaussNewton && nlp.gauss_newton();
+    Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(nlp, x0, watch, gauss_newton, o);
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
     auto& opts = *app->Options();
     opts.SetIntegerValue("print_level", o.output_file.empty() ? 0 : 5);
@@ -178,11 +223,17 @@ class IpoptBackend : public Backend {
       opts.SetStringValue("output_file", o.output_file);
       opts.SetIntegerValue("file_print_level", 5);
     }
-    opts.SetStringValue("hessian_approximation", "limited-memory");
-    opts.SetIntegerValue("limited_memory_max_history", o.lbfgs_memory);
+    if (gauss_newton) {
+      opts.SetStringValue("hessian_approximation", "exact");
+    } else {
+      opts.SetStringValue("hessian_approximation", "limited-memory");
+      opts.SetIntegerValue("limited_memory_max_history", o.lbfgs_memory);
+    }
     opts.SetNumericValue("tol", o.tolerance);
     opts.SetNumericValue("constr_viol_tol", o.constraint_tolerance);
     opts.SetIntegerValue("max_iter", o.max_iterations);
+    opts.SetNumericValue("acceptable_tol", o.acceptable_tolerance);
+    opts.SetIntegerValue("acceptable_iter", o.acceptable_iterations);
     opts.SetStringValue("mu_strategy", "adaptive");
     if (options.time_limit_s > 0) opts.SetNumericValue("max_cpu_time", options.time_limit_s);
     if (o.derivative_test) {
@@ -201,6 +252,10 @@ class IpoptBackend : public Backend {
     }
     result->raw_status = RawStatus(s);
     result->status = MapStatus(s, watch);
+    if (s == Ipopt::User_Requested_Stop && adapter->stalled() && !watch.ShouldStop()) {
+      result->raw_status = "stalled";
+      result->status = SolveStatus::kConverged;
+    }
     result->x = adapter->x().size() == x0.size() ? adapter->x() : x0;
     result->evaluations = adapter->evaluations();
     result->iterations = adapter->iterations();

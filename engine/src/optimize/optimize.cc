@@ -1,6 +1,7 @@
 // One solve from a start, the figures a design achieves, and the Figure 30 diagnostics.
 #include "modeshaper/optimize/optimize.h"
 
+#include <chrono>
 #include <cmath>
 
 #include "optimize/formulation.h"
@@ -68,10 +69,72 @@ EigenMatchDiagnostics Diagnose(const OptimizeProblem& problem, const Eigen::Vect
 
 namespace internal {
 
+// Projected Levenberg-Marquardt on f = |r|^2 / 2 with the Nlp's Gauss-Newton Hessian H and
+// gradient g: (H_FF + mu (diag H_FF + eps)) d_F = -g_F over the variables F not held at a bound
+// by the gradient, the trial point clamped to the box; accepted when f falls and the violation
+// (bounds, linear and eigenvalue constraints) does not rise.
+void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* r) {
+  if (max_steps <= 0 || !nlp.gauss_newton() || r->x.size() != nlp.variables()) return;
+  const auto start = std::chrono::steady_clock::now();
+  NlpPoint p;
+  if (!nlp.Evaluate(r->x, true, &p)) return;
+  ++r->evaluations;
+  Eigen::VectorXd x = r->x;
+  const double h0 = Violation(nlp, x, p.c);
+  const int n = nlp.variables();
+  double mu = 1e-4;
+  for (int step = 0; step < 4 * max_steps && r->polish_steps < max_steps; ++step) {
+    if (!(p.f > 1e-26) || ctx.ShouldStop()) break;  // J ~ 1e-13: round-off
+    std::vector<int> free;
+    for (int i = 0; i < n; ++i) {
+      const bool at_lower = x(i) <= nlp.lower()(i) && p.grad(i) > 0;
+      const bool at_upper = x(i) >= nlp.upper()(i) && p.grad(i) < 0;
+      if (!at_lower && !at_upper) free.push_back(i);
+    }
+    if (free.empty()) break;
+    const auto nf = static_cast<Eigen::Index>(free.size());
+    Eigen::MatrixXd h(nf, nf);
+    Eigen::VectorXd g(nf);
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      g(a) = p.grad(free[static_cast<std::size_t>(a)]);
+      for (Eigen::Index b = 0; b < nf; ++b) h(a, b) = p.hessian(free[static_cast<std::size_t>(a)], free[static_cast<std::size_t>(b)]);
+    }
+    const double scale = std::max(h.diagonal().maxCoeff(), 1e-300);
+    Eigen::MatrixXd lhs = h;
+    lhs.diagonal() += mu * (h.diagonal() + Eigen::VectorXd::Constant(nf, 1e-12 * scale));
+    const Eigen::VectorXd d = lhs.ldlt().solve(-g);
+    Eigen::VectorXd xt = x;
+    for (Eigen::Index a = 0; a < nf; ++a) xt(free[static_cast<std::size_t>(a)]) += d(a);
+    xt = xt.cwiseMax(nlp.lower()).cwiseMin(nlp.upper());
+    NlpPoint q;
+    ++r->evaluations;
+    const bool ok = d.allFinite() && nlp.Evaluate(xt, false, &q);
+    if (ok && q.f < p.f && Violation(nlp, xt, q.c) <= h0) {
+      NlpPoint qd;
+      ++r->evaluations;
+      if (!nlp.Evaluate(xt, true, &qd)) break;
+      x = xt;
+      p = std::move(qd);
+      ++r->polish_steps;
+      mu = std::max(mu * 0.1, 1e-12);
+    } else {
+      mu *= 10;
+      if (mu > 1e6) break;
+    }
+  }
+  if (r->polish_steps > 0) {
+    r->x = x;
+    r->f = p.f;
+    r->violation = Violation(nlp, x, p.c);
+  }
+  r->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOptions& options,
                   const Eigen::VectorXd& start, const JobContext& ctx) {
   TrialResult t;
   backend.Solve(nlp, nlp.FromParameters(start), options, ctx, &t.solve);
+  if (t.solve.status != SolveStatus::kCancelled) Polish(nlp, options.polish_iterations, ctx, &t.solve);
   t.parameters = nlp.ToParameters(t.solve.x);
   t.figures = Figures(nlp.problem(), t.parameters);
   t.status = t.solve.status;

@@ -189,7 +189,13 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
   if (name == "ipopt") {
     s->backend = BackendKind::kIpopt;
     if (is_object) {
-      b->OnlyKeys({"name", "tolerance", "constraint_tolerance", "max_iterations", "lbfgs_memory"});
+      b->OnlyKeys({"name", "hessian", "tolerance", "constraint_tolerance", "max_iterations", "lbfgs_memory"});
+      if (b->Has("hessian")) {
+        const std::string h = b->String("hessian");
+        if (h == "gauss_newton") o.ipopt.hessian = IpoptOptions::Hessian::kGaussNewton;
+        else if (h == "limited_memory") o.ipopt.hessian = IpoptOptions::Hessian::kLimitedMemory;
+        else b->At("hessian").Fail("unknown hessian '" + h + "' (known: gauss_newton, limited_memory)");
+      }
       o.ipopt.tolerance = b->Number("tolerance", o.ipopt.tolerance);
       o.ipopt.constraint_tolerance = b->Number("constraint_tolerance", o.ipopt.constraint_tolerance);
       o.ipopt.max_iterations = static_cast<int>(b->IntegerIn("max_iterations", 0, 1000000, o.ipopt.max_iterations));

@@ -22,11 +22,21 @@ struct Capabilities {
 
 // Defaults are named here once; 0 for a limit means "the backend's default".
 struct IpoptOptions {
-  // The Hessian is always Ipopt's limited-memory (L-BFGS) approximation: the models give
-  // exact first derivatives only.
-  double tolerance = 1e-6;            // Ipopt `tol` (its default 1e-8 costs L-BFGS thousands of iterations here)
+  // The models give exact first derivatives only. kGaussNewton: when the Nlp is a squared
+  // residual (Frobenius norm), the objective's Hessian is Re(Jr^H Jr) (exact at a zero
+  // residual) and the constraints' curvature is taken as zero; otherwise, and with
+  // kLimitedMemory, Ipopt's L-BFGS approximation.
+  enum class Hessian { kGaussNewton, kLimitedMemory };
+  Hessian hessian = Hessian::kGaussNewton;
+  double tolerance = 1e-8;            // Ipopt `tol` (its default)
   double constraint_tolerance = 1e-8; // Ipopt `constr_viol_tol`
   int max_iterations = 500;           // Ipopt `max_iter`
+  // Ours, on top of Ipopt's tests: stop ("stalled", converged) once the iterate is feasible
+  // and f fell by less than stall_tolerance * |f| over stall_iterations iterations (0: off).
+  int stall_iterations = 10;
+  double stall_tolerance = 1e-6;
+  double acceptable_tolerance = 1e-4; // Ipopt `acceptable_tol` (its default 1e-6)
+  int acceptable_iterations = 5;      // Ipopt `acceptable_iter` (its default 15)
   int lbfgs_memory = 6;               // Ipopt `limited_memory_max_history`
   bool derivative_test = false;       // Ipopt's first-order derivative checker
   std::string output_file;            // Ipopt's log (derivative checker report), "" = none
@@ -61,6 +71,11 @@ struct CobylaOptions {
 
 struct SolverOptions {
   double time_limit_s = 0;      // per solve, 0 = none (the job's deadline always applies)
+  // After any backend, when the Nlp is a squared residual (gauss_newton()): projected
+  // Levenberg-Marquardt steps on f from the backend's answer, each accepted only when it lowers
+  // f without raising the constraint and bound violation. Takes an exactly reachable target
+  // from the backends' resolution (1e-4..1e-6) to round-off. 0 steps: off.
+  int polish_iterations = 30;
   IpoptOptions ipopt;
   PatternSearchOptions pattern;
   CobylaOptions cobyla;
@@ -92,6 +107,7 @@ struct SolverResult {
   int evaluations = 0;          // objective evaluations
   int iterations = 0;
   double seconds = 0;
+  int polish_steps = 0;         // accepted polishing steps (included in evaluations and seconds)
   BackendDetails details;
 };
 

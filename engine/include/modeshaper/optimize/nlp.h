@@ -15,6 +15,9 @@ struct NlpPoint {
   Eigen::VectorXd c;       // constraint values
   Eigen::VectorXd grad;    // df/dx (only when derivatives were asked for)
   Eigen::MatrixXd jac;     // dc/dx, m x n (likewise)
+  // Gauss-Newton approximation of d2f/dx2 (n x n, positive semidefinite) when the Nlp has
+  // gauss_newton() and derivatives were asked for; exact where the residual is zero.
+  Eigen::MatrixXd hessian;
 };
 
 class Nlp {
@@ -33,6 +36,16 @@ class Nlp {
   // Returns false when the point cannot be evaluated (e.g. singular mass matrix, repeated
   // eigenvalues for sensitivities). Thread-safe: formulations hold no mutable state.
   virtual bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const = 0;
+  // f = |r(x)|^2 / 2 for a residual r: Evaluate with derivatives also fills NlpPoint::hessian.
+  virtual bool gauss_newton() const { return false; }
+  // f alone (no constraints), for derivative-free backends that can reject a point on f before
+  // paying for c; false when the point cannot be evaluated. Default: Evaluate.
+  virtual bool EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
+    NlpPoint p;
+    if (!Evaluate(x, false, &p)) return false;
+    *f = p.f;
+    return true;
+  }
 };
 
 // Sum of squared constraint and bound violations (the progressive barrier's h).
