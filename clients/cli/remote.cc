@@ -35,7 +35,7 @@ constexpr int kOk = 0, kJobFailed = 1, kUsage = 2, kNoAnswer = 3;
 struct Args {
   std::vector<std::string> positional;
   std::string target, id, out, plant = "plant", client_id, report;
-  double timeout_s = 60, deadline_s = 0, wait_s = 2;
+  double timeout_s = 60, deadline_s = 0, wait_s = -1;  // wait_s < 0: the command's default
   long count = 0;
   int retries = 1;
   bool compact = false, progress = false, summary = false;
@@ -82,6 +82,12 @@ bool Parse(const std::vector<std::string>& in, Args* a) {
 
 milliseconds Ms(double s) { return milliseconds(static_cast<long long>(s * 1000)); }
 
+// --wait, or the command's default. Commands that act (submit, cancel, plant) wait up to 10 s
+// for discovery, which returns as soon as the peer is found: on a loaded host discovery can
+// take seconds. Commands that only look (status, servers) default to 2 s.
+double WaitS(const Args& a, double dflt) { return a.wait_s >= 0 ? a.wait_s : dflt; }
+constexpr double kActWait = 10, kLookWait = 2;
+
 // The result document a client sees: the engine's own result, or the engine's error format
 // for errors that never reached the engine, so that `submit` and `run` print the same thing.
 Json Document(const sdk::Outcome& o) {
@@ -117,7 +123,10 @@ int Emit(const sdk::Outcome& o, const Args& a) {
       }
     }
   }
-  if (o.error_code == "timeout" || o.error_code == "no_server") return kNoAnswer;
+  if (o.error_code == "timeout" || o.error_code == "no_server") {
+    std::cerr << "modeshaper: " << o.error_code << ": " << o.error_message << "\n";
+    return kNoAnswer;
+  }
   return o.ok ? kOk : kJobFailed;
 }
 
@@ -133,7 +142,7 @@ sdk::ClientOptions ClientOpts(const Args& a, bool only_own) {
   sdk::ClientOptions o;
   o.client_id = a.client_id;
   o.only_own_jobs = only_own;
-  o.discovery_timeout = Ms(std::max(a.wait_s, 0.1));
+  o.discovery_timeout = Ms(std::max(WaitS(a, kActWait), 0.1));
   return o;
 }
 
@@ -192,7 +201,7 @@ int Status(const Args& a) {
   auto id = IdArg(a, "usage: modeshaper status JOB_ID [--wait S] [--summary]\n");
   if (!id) return kUsage;
   sdk::Client client(ClientOpts(a, false));
-  if (auto o = client.Lookup(*id, Ms(a.wait_s))) return Emit(*o, a);
+  if (auto o = client.Lookup(*id, Ms(WaitS(a, kLookWait)))) return Emit(*o, a);
   if (auto s = client.LookupStatus(*id, milliseconds(0))) {
     std::cout << Json{{"job_id", sdk::ToHex(*id)}, {"state", sdk::ToString(s->state)}, {"progress", s->progress},
                       {"stage", s->stage}, {"server_id", s->server_id}, {"message", s->message}}
@@ -210,26 +219,28 @@ int Cancel(const Args& a) {
   sdk::Client client(ClientOpts(a, false));
   std::string target = a.target;
   if (target.empty()) {
-    auto s = client.LookupStatus(*id, Ms(a.wait_s));
+    auto s = client.LookupStatus(*id, Ms(WaitS(a, kActWait)));
     if (!s) {
       std::cerr << "modeshaper: no server knows job " << sdk::ToHex(*id) << " (give --target)\n";
       return kNoAnswer;
     }
     target = s->server_id;
   }
-  if (!client.WaitForServers(1, Ms(a.wait_s))) {
+  if (!client.WaitForServers(1, Ms(WaitS(a, kActWait)))) {
     std::cerr << "modeshaper: no live server\n";
     return kNoAnswer;
   }
-  client.Cancel(*id, target);
-  std::this_thread::sleep_for(milliseconds(100));  // let the reliable writer deliver before exit
-  std::cout << "cancel sent for " << sdk::ToHex(*id) << " to " << target << "\n";
+  if (!client.Cancel(*id, target, Ms(std::max(WaitS(a, kActWait), 1.0)))) {
+    std::cerr << "modeshaper: server " << target << " did not acknowledge the cancel of " << sdk::ToHex(*id) << "\n";
+    return kNoAnswer;
+  }
+  std::cout << "cancel delivered for " << sdk::ToHex(*id) << " to " << target << "\n";
   return kOk;
 }
 
 int Servers(const Args& a) {
   sdk::Client client(ClientOpts(a, true));
-  std::this_thread::sleep_for(Ms(a.wait_s));
+  std::this_thread::sleep_for(Ms(WaitS(a, kLookWait)));
   const auto servers = client.Servers();
   std::cout << std::left << std::setw(28) << "SERVER" << std::setw(9) << "VERSION" << std::setw(8) << "WORKERS"
             << std::setw(8) << "QUEUED" << std::setw(8) << "RUNNING" << std::setw(10) << "COMPLETED" << "KINDS\n";
@@ -298,16 +309,15 @@ int Plant(const Args& a) {
   sdk::PlantOptions po;
   po.plant_id = a.plant;
   sdk::PlantLink link(po);
-  if (!link.WaitForPlant(Ms(a.wait_s))) {
+  if (!link.WaitForPlant(Ms(WaitS(a, kActWait)))) {
     std::cerr << "modeshaper: no plant answers on the bus\n";
     return kNoAnswer;
   }
-  if (!link.Send(action, design)) {
-    std::cerr << "modeshaper: the plant command could not be written\n";
+  if (!link.Send(action, design, Ms(std::max(WaitS(a, kActWait), 1.0)))) {
+    std::cerr << "modeshaper: plant " << a.plant << " did not acknowledge the " << what << " command\n";
     return kNoAnswer;
   }
-  std::this_thread::sleep_for(milliseconds(100));  // let the reliable writer deliver before exit
-  std::cout << "plant " << a.plant << ": " << what << " sent\n";
+  std::cout << "plant " << a.plant << ": " << what << " delivered\n";
   return kOk;
 }
 
@@ -319,10 +329,12 @@ void RemoteUsage() {
                "                         [--report DIR]  (render the result's figures and page into DIR)\n"
                "                         (--summary with --out: service lines on stdout, result in FILE)\n"
                "       modeshaper status JOB_ID [--wait S] [--summary]\n"
-               "       modeshaper cancel JOB_ID [--target ID]\n"
+               "       modeshaper cancel JOB_ID [--target ID] [--wait S]  (exit 0 once the server acknowledged it)\n"
                "       modeshaper servers [--wait S]\n"
                "       modeshaper watch [--plant ID] [--count N] [--timeout S]\n"
-               "       modeshaper plant load FILE|start|stop|reset [--plant ID]\n";
+               "       modeshaper plant load FILE|start|stop|reset [--plant ID] [--wait S]  (exit 0 once acknowledged)\n"
+               "       --wait S: discovery / answer wait; default 10 s for submit, cancel and plant, 2 s for\n"
+               "                 status and servers (it ends as soon as the peer is found)\n";
 }
 
 int RunRemote(const std::string& cmd, const std::vector<std::string>& args) {

@@ -1,6 +1,10 @@
 // The server's Fast DDS endpoints behind the C ABI of server_bus.h.
-//   job_request  reader, content-filtered on target = server_id
-//   job_control  reader, content-filtered on target = server_id
+//   job_request  reader; samples whose target is another server are skipped on arrival
+//   job_control  reader; likewise
+// Not a DDS ContentFilteredTopic: Fast DDS 2.9 applies content filters to key-only
+// unregister samples too (fixed upstream in eProsima/Fast-DDS#4876, not in Debian 12's 2.9.1),
+// and the SDK unregisters every request instance once answered, which made servers crash in
+// the SQL filter's DynamicData and stalled KEEP_ALL request streams.
 //   job_status   writer, keyed TRANSIENT_LOCAL state
 //   job_result   writer, keyed TRANSIENT_LOCAL state, related_sample_identity = the request's
 //   server_info  writer, liveliness AUTOMATIC
@@ -19,7 +23,6 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
@@ -93,7 +96,7 @@ struct msb_server {
       JobRequest req;
       fdds::SampleInfo info;
       while (reader->take_next_sample(&req, &info) == ReturnCode::RETCODE_OK) {
-        if (!info.valid_data || s_->stopping.load()) continue;
+        if (!info.valid_data || s_->stopping.load() || req.target() != s_->server_id) continue;
         msb_request r{};
         r.job_id = req.job_id().data();
         r.client_id = req.client_id().c_str();
@@ -121,7 +124,7 @@ struct msb_server {
       JobControl c;
       fdds::SampleInfo info;
       while (reader->take_next_sample(&c, &info) == ReturnCode::RETCODE_OK) {
-        if (!info.valid_data || s_->stopping.load()) continue;
+        if (!info.valid_data || s_->stopping.load() || c.target() != s_->server_id) continue;
         s_->config.on_control(s_->config.user, c.job_id().data(), static_cast<int>(c.action()),
                               c.client_id().c_str());
       }
@@ -167,15 +170,6 @@ bool Build(msb_server* s, std::string* why) {
     *why = "cannot create the job topics";
     return false;
   }
-  const std::vector<std::string> params{modeshaper::bus::SqlLiteral(s->server_id)};
-  auto* request_cft = p->create_contentfilteredtopic("modeshaper/job_request/" + s->server_id, request,
-                                                     "target = %0", params);
-  auto* control_cft = p->create_contentfilteredtopic("modeshaper/job_control/" + s->server_id, control,
-                                                     "target = %0", params);
-  if (!request_cft || !control_cft) {
-    *why = "cannot create the content filters on target";
-    return false;
-  }
   s->publisher = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   s->subscriber = p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!s->publisher || !s->subscriber) {
@@ -191,9 +185,9 @@ bool Build(msb_server* s, std::string* why) {
     return false;
   }
   s->request_reader = s->subscriber->create_datareader_with_profile(
-      request_cft, modeshaper::bus::kRequestReaderProfile, &s->request_listener);
+      request, modeshaper::bus::kRequestReaderProfile, &s->request_listener);
   s->control_reader = s->subscriber->create_datareader_with_profile(
-      control_cft, modeshaper::bus::kRequestReaderProfile, &s->control_listener);
+      control, modeshaper::bus::kRequestReaderProfile, &s->control_listener);
   if (!s->request_reader || !s->control_reader) {
     *why = "cannot create the request and control readers (check the profiles)";
     return false;

@@ -13,9 +13,10 @@ from harness import CLI, EXAMPLES, PLANT, Env, http_get, metric, same_result, st
 CAVITY = os.path.join(EXAMPLES, "specify_cavity.json")
 
 
-def long_job(tag=0, states=16):
-    """A simulate job that runs for seconds (5e6 exact samples of a chain of oscillators), long
-    enough to be cancelled or interrupted; `tag` makes otherwise equal jobs distinct."""
+def long_job(tag=0, states=16, duration=2500.0):
+    """A simulate job that runs for seconds (5e6 exact samples of a chain of oscillators at the
+    default duration), long enough to be cancelled or interrupted; `tag` makes otherwise equal
+    jobs distinct."""
     n = states
     a = [0.0] * (n * n)
     for i in range(0, n, 2):
@@ -28,7 +29,17 @@ def long_job(tag=0, states=16):
     return {"kind": "simulate", "spec": {
         "system": {"a": {"rows": n, "cols": n, "data": a}, "b": {"rows": n, "cols": 1, "data": b}},
         "forcing": [{"omega": 0.7 + 0.001 * tag, "amplitude": [1.0]}],
-        "duration": 2500.0, "sample_rate": 2000.0, "max_output_samples": 100}}
+        "duration": duration, "sample_rate": 2000.0, "max_output_samples": 100}}
+
+
+def endless_job():
+    """A Monte Carlo optimize study of 100,000 pattern-search trials on one thread: CPU-bound
+    for far longer than any test waits (minutes even at a few ms per trial), small in memory."""
+    with open(os.path.join(EXAMPLES, "optimize_pendulum_strict_pattern.json")) as f:
+        job = json.load(f)
+    job["spec"]["starts"] = {"random": 100000}
+    job.setdefault("options", {})["threads"] = 1
+    return job
 
 
 def small_job(damping=0.001):
@@ -77,7 +88,7 @@ def test_two_concurrent_clients_each_get_their_own_result(env):
     procs = [env.spawn([CLI, "submit", j, "--compact"]) for j in jobs]
     outs = [p.communicate(timeout=60) for p in procs]
     for p, (out, err), j in zip(procs, outs, jobs):
-        assert p.returncode == 0, err
+        assert p.returncode == 0, (p.returncode, out[:400], err)
         local = json.loads(env.cli("run", j, "--compact").stdout)
         diff = same_result(strip_volatile(json.loads(out)), strip_volatile(local))
         assert diff is None, diff
@@ -150,16 +161,17 @@ def test_late_joining_client_still_gets_its_result(env):
 def test_cancel_of_a_running_job(env):
     srv = env.server("s1")
     job_id = "44" * 16
-    path = env.write("long.json", long_job(2))
+    path = env.write("endless.json", endless_job())
     p = env.spawn([CLI, "submit", path, "--id", job_id, "--compact"])
     wait_for(lambda: metric(srv.http, "modeshaperd_running_jobs") == 1, 20, "the job to run")
     started = time.time()
     r = env.cli("cancel", job_id, "--wait", "10")
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 0 and "cancel delivered" in r.stdout, (r.returncode, r.stdout, r.stderr)
     out, err = p.communicate(timeout=30)
-    assert p.returncode == 1, err
+    assert p.returncode == 1, (p.returncode, out[:400], err)
     assert error_of(json.loads(out))[0] == "cancelled"
-    assert time.time() - started < 5, "cancel took too long"
+    # Interrupted, not run to the end (which would take minutes).
+    assert time.time() - started < 20, "cancel did not interrupt the job"
     assert metric(srv.http, 'modeshaperd_jobs_total{state="cancelled"}') == 1
 
 
@@ -184,7 +196,7 @@ def test_sigterm_drains_and_an_interrupted_job_reruns_after_restart(env):
     store = env.path("drain.db")
     srv = env.server("s1", store=store, shutdown_grace_s=0.2)
     job_id = "55" * 16
-    path = env.write("long.json", long_job(2))
+    path = env.write("long.json", long_job(2, states=4))
     env.cli("submit", path, "--id", job_id, "--timeout", "0.1")
     wait_for(lambda: metric(srv.http, "modeshaperd_running_jobs") == 1, 20, "the job to run")
     srv.send_signal(signal.SIGTERM)
@@ -234,12 +246,11 @@ def test_plant_runs_a_design_from_the_service(env):
     assert rc == 0
     result = env.write("result.json", doc)
     plant = env.spawn([PLANT, "--plant-id", "p1", "--rate", "200"])
-    r = env.cli("plant", "load", result, "--plant", "p1", "--wait", "10")
-    assert r.returncode == 0, r.stderr
-    r = env.cli("plant", "start", "--plant", "p1", "--wait", "10")
-    assert r.returncode == 0, r.stderr
+    for what in (["load", result], ["start"]):
+        r = env.cli("plant", *what, "--plant", "p1", "--wait", "10")
+        assert r.returncode == 0 and "delivered" in r.stdout, (what, r.returncode, r.stdout, r.stderr)
     r = env.cli("watch", "--plant", "p1", "--count", "20", "--timeout", "10")
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 0, (r.returncode, r.stdout[-400:], r.stderr)
     lines = [l for l in r.stdout.splitlines() if l.startswith("t=")]
     assert len(lines) == 20
     times = [float(l.split()[0][2:]) for l in lines]

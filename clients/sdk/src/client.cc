@@ -152,6 +152,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   };
   std::map<std::string, Server> servers;
   std::multiset<Prefix> matched_request_readers;  // by participant
+  std::multiset<Prefix> matched_control_readers;  // by participant
 
   ~Impl() override {
     if (participant != nullptr) {
@@ -198,20 +199,26 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     result_reader = sub->create_datareader_with_profile(result_src, bus::kStateReaderProfile, this);
     info_reader = sub->create_datareader_with_profile(info, bus::kServerInfoReaderProfile, this);
     request_writer = pub->create_datawriter_with_profile(request, bus::kRequestWriterProfile, this);
-    control_writer = pub->create_datawriter_with_profile(control, bus::kRequestWriterProfile);
+    control_writer = pub->create_datawriter_with_profile(control, bus::kRequestWriterProfile, this);
     if (!status_reader || !result_reader || !info_reader || !request_writer || !control_writer) {
       throw std::runtime_error("cannot create the SDK's readers and writers (check the Fast DDS profiles)");
     }
   }
 
-  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& st) override {
+  void on_publication_matched(fdds::DataWriter* writer, const fdds::PublicationMatchedStatus& st) override {
     const rtps::GUID_t guid = rtps::iHandle2GUID(st.last_subscription_handle);
     std::lock_guard<std::mutex> lock(mu);
+    // A server is reachable for requests (or cancels) once *this* writer has matched the
+    // reader of that server's participant; the two writers match independently. Told apart by
+    // topic, not by pointer: a match can be reported inside create_datawriter, before the
+    // pointer is stored.
+    const bool control = writer->get_topic()->get_name() == bus::kControlTopic;
+    auto& matched = control ? matched_control_readers : matched_request_readers;
     if (st.current_count_change > 0) {
-      matched_request_readers.insert(PrefixOf(guid));
+      matched.insert(PrefixOf(guid));
     } else if (st.current_count_change < 0) {
-      auto it = matched_request_readers.find(PrefixOf(guid));
-      if (it != matched_request_readers.end()) matched_request_readers.erase(it);
+      auto it = matched.find(PrefixOf(guid));
+      if (it != matched.end()) matched.erase(it);
     }
     cv.notify_all();
   }
@@ -464,13 +471,29 @@ Outcome Client::Run(const std::string& job_json, SubmitOptions options, std::chr
   return last;
 }
 
-void Client::Cancel(const JobId& id, const std::string& target) {
+bool Client::Cancel(const JobId& id, const std::string& target, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  {
+    // A cancel written before the server's control reader is matched would be dropped
+    // (volatile durability): wait for the match with that server's participant first.
+    std::unique_lock<std::mutex> lock(impl_->mu);
+    const bool matched = impl_->cv.wait_until(lock, deadline, [&] {
+      auto it = impl_->servers.find(target);
+      return it != impl_->servers.end() && it->second.alive &&
+             impl_->matched_control_readers.count(it->second.prefix) > 0;
+    });
+    if (!matched) return false;
+  }
   bus::JobControl c;
   std::copy(id.begin(), id.end(), c.job_id().begin());
   c.client_id(impl_->options.client_id);
   c.target(target);
   c.action(bus::JOB_ACTION_CANCEL);
-  impl_->control_writer->write(&c);
+  if (!impl_->control_writer->write(&c)) return false;
+  // Delivered means acknowledged by the matched readers (reliable), not merely written.
+  const auto left = std::chrono::duration<double>(std::max(deadline - Clock::now(), Clock::duration::zero()));
+  const eprosima::fastrtps::Duration_t max_wait(left.count());
+  return impl_->control_writer->wait_for_acknowledgments(&c, fdds::HANDLE_NIL, max_wait) == ReturnCode::RETCODE_OK;
 }
 
 std::optional<Outcome> Client::Lookup(const JobId& id, std::chrono::milliseconds timeout) {
@@ -525,8 +548,8 @@ Status Job::status() const {
   return pending_->status;
 }
 
-void Job::Cancel() const {
-  if (client_ != nullptr) client_->Cancel(id_, target_);
+bool Job::Cancel(std::chrono::milliseconds timeout) const {
+  return client_ != nullptr && client_->Cancel(id_, target_, timeout);
 }
 
 }  // namespace modeshaper::sdk

@@ -89,13 +89,17 @@ bool PlantLink::WaitForPlant(std::chrono::milliseconds timeout) {
   return impl_->cv.wait_for(lock, timeout, [&] { return impl_->matched > 0; });
 }
 
-bool PlantLink::Send(PlantAction action, const std::string& design_json) {
+bool PlantLink::Send(PlantAction action, const std::string& design_json, std::chrono::milliseconds timeout) {
   bus::PlantCommand c;
   c.plant_id(impl_->options.plant_id);
   c.action(static_cast<bus::PlantAction>(static_cast<int>(action)));
   c.design_json(design_json);
   c.seq(++impl_->seq);
-  return impl_->command_writer->write(&c);
+  if (!impl_->command_writer->write(&c)) return false;
+  // Sent means acknowledged by every matched plant (reliable): a process that exits right
+  // after writing would otherwise drop a command the plant's reader had not matched yet.
+  const eprosima::fastrtps::Duration_t max_wait(std::chrono::duration<double>(timeout).count());
+  return impl_->command_writer->wait_for_acknowledgments(max_wait) == ReturnCode::RETCODE_OK;
 }
 
 void PlantLink::Watch(std::function<bool(const PlantState&)> on_state) {

@@ -99,8 +99,9 @@ class Job {
   // The outcome, or error_code "timeout" when none arrived in time (the job may still run).
   Outcome Wait(std::chrono::milliseconds timeout) const;
   Status status() const;
-  // Asks the server to stop the job; the outcome then says "cancelled".
-  void Cancel() const;
+  // Asks the server to stop the job; the outcome then says "cancelled" (unless the job
+  // finished first). True when the server acknowledged the request within `timeout`.
+  bool Cancel(std::chrono::milliseconds timeout = std::chrono::seconds(5)) const;
 
  private:
   friend class Client;
@@ -135,7 +136,10 @@ class Client {
   Outcome Run(const std::string& job_json, SubmitOptions options, std::chrono::milliseconds attempt_timeout,
               int attempts = 3);
 
-  void Cancel(const JobId& id, const std::string& target);
+  // Sends a cancel to `target` once its control reader is matched and waits until the server
+  // acknowledges it (reliable delivery). False when that did not happen within `timeout`.
+  bool Cancel(const JobId& id, const std::string& target,
+              std::chrono::milliseconds timeout = std::chrono::seconds(5));
 
   // The result the bus holds for a job id (any client's, when only_own_jobs is false).
   std::optional<Outcome> Lookup(const JobId& id, std::chrono::milliseconds timeout);

@@ -39,7 +39,9 @@ class PlantLink {
   // Waits until the plant's command reader is matched; false on timeout.
   bool WaitForPlant(std::chrono::milliseconds timeout);
   // design_json: a design document or a job result (see docs/service.md); empty except for kLoad.
-  bool Send(PlantAction action, const std::string& design_json = "");
+  // True when every matched plant acknowledged the command within `timeout`.
+  bool Send(PlantAction action, const std::string& design_json = "",
+            std::chrono::milliseconds timeout = std::chrono::seconds(5));
   // Calls `on_state` for each state received (on a DDS thread) until it returns false.
   void Watch(std::function<bool(const PlantState&)> on_state);
   void StopWatching();
