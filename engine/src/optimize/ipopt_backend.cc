@@ -245,10 +245,13 @@ class IpoptBackend : public Backend {
     {
       // Ipopt 3.11 with Debian's sequential MUMPS is not reentrant (two concurrent solves
       // crashed here): one Ipopt solve at a time; the other backends run in parallel.
+      // The application (and its MUMPS instance, JOB = -2 on destruction) is released inside
+      // the lock too: a concurrent release aborted MUMPS ("Instance Error 1 in DMUMPS_F77").
       static std::mutex mumps;
       std::lock_guard<std::mutex> lock(mumps);
       s = app->Initialize();
       if (s == Ipopt::Solve_Succeeded) s = app->OptimizeTNLP(adapter);
+      app = nullptr;
     }
     result->raw_status = RawStatus(s);
     result->status = MapStatus(s, watch);

@@ -38,16 +38,10 @@ class Search {
  public:
   Search(const Nlp& nlp, int max_evals) : nlp_(nlp), max_evals_(max_evals) {}
 
-  // With a finite `reject_at_or_above`, f is evaluated first and a point whose f is not below
-  // it is returned as not ok without paying for the constraints (the eigen-decomposition).
-  Candidate Evaluate(const Eigen::VectorXd& x, double reject_at_or_above = kInf) {
+  Candidate Evaluate(const Eigen::VectorXd& x) {
     Candidate c;
     c.x = x;
     ++evaluations_;
-    if (reject_at_or_above < kInf) {
-      double f = 0;
-      if (!nlp_.EvaluateObjective(x, &f) || !(f < reject_at_or_above)) return c;
-    }
     NlpPoint p;
     if (!nlp_.Evaluate(x, false, &p)) return c;
     c.ok = true;
@@ -123,15 +117,7 @@ class PatternSearch : public Backend {
         const int col = last_success >= 0 ? (k == 0 ? last_success : (k <= last_success ? k - 1 : k)) : k;
         const Eigen::VectorXd x = s.Poll(center.x, dirs.col(col), mesh);
         if (x == center.x) continue;
-        // Outside phase one a point is only of use when its f is below the incumbents' worst
-        // (feasible, or dominating / improving the infeasible one): reject on f first. This
-        // drops the progressive barrier's "improving" iterations with a worse f.
-        double reject = kInf;
-        if (!phase_one) {
-          reject = feasible.ok ? feasible.f : kInf;
-          if (progressive) reject = infeasible.ok ? std::max(reject, infeasible.f) : kInf;
-        }
-        Candidate c = s.Evaluate(x, reject);
+        Candidate c = s.Evaluate(x);
         if (!c.ok) continue;
         bool better = false;
         if (phase_one) {
