@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "modeshaper/sim/lti.h"
+#include "sim/sim_json.h"
 #include "test_util.h"
 
 namespace modeshaper {
@@ -101,6 +102,41 @@ TEST(Lti, ShapeSettlingPrecedesAmplitudeSettlingForLightDamping) {
   ASSERT_TRUE(st.reached);
   // Transient decays as e^{-0.001 t}: 2 % after about ln(50)/0.001 = 3.9e3 s.
   EXPECT_NEAR(st.time, std::log(50.0) / 0.001, 150.0);
+}
+
+TEST(Lti, KeepingOnlyTheReportedSamplesGivesTheSameReportAsKeepingAll) {
+  // A lightly damped 4-state chain from rest, 40 periods: the streamed run (decimated trace +
+  // last period, shape settling on the fly) must report what the fully stored run reports.
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(4, 4), b = Eigen::MatrixXd::Zero(4, 1);
+  a << 0, 1, 0, 0, -2, -0.02, 1, 0, 0, 0, 0, 1, 1, 0, -2, -0.03;
+  b(1, 0) = 1.0;
+  const double period = 2 * kPi / 0.8;
+  sim::SinusoidalInput u{{0.8, Eigen::VectorXcd::Constant(1, std::complex<double>(0.0, -1.0))}};
+  sim::ResponseOptions o;
+  o.period = period;
+  o.max_output_samples = 97;
+  const double duration = 40 * period, rate = 20.0;
+  const sim::LtiResponse full = sim::SimulateLti(a, b, u, Eigen::VectorXd::Zero(4), duration, rate);
+  const sim::Sampling sampling = sim::SamplingFor(o, nullptr, duration, rate);
+  const sim::LtiResponse lean = sim::SimulateLti(a, b, u, Eigen::VectorXd::Zero(4), duration, rate, nullptr, sampling);
+  ASSERT_TRUE(full.KeptAll());
+  ASSERT_FALSE(lean.KeptAll());
+  EXPECT_LE(lean.kept.size(), std::size_t(97 + std::llround(period * rate) + 1));
+  ASSERT_TRUE(lean.shape_computed);
+  const double shape_full = sim::ShapeSettlingTime(full, period, o.shape_threshold);
+  EXPECT_GT(shape_full, 0.0);  // from rest: not settled in the first period
+  EXPECT_DOUBLE_EQ(lean.shape_time, shape_full);
+  const Json jf = sim::ResponseJson(full, o, nullptr), jl = sim::ResponseJson(lean, o, nullptr);
+  EXPECT_EQ(jf["settling"], jl["settling"]);
+  EXPECT_EQ(jf["samples"], jl["samples"]);
+  EXPECT_EQ(jf["final_period"]["samples"], jl["final_period"]["samples"]);
+  ASSERT_EQ(jf["final_period"]["correlation_vs_steady_state"].size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(jf["final_period"]["correlation_vs_steady_state"][i].get<double>(),
+                jl["final_period"]["correlation_vs_steady_state"][i].get<double>(), 1e-14);
+  }
+  // Shape settling needs every sample when asked for after the run.
+  EXPECT_THROW(sim::ShapeSettlingTime(lean, period, 0.99), std::logic_error);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "sim/sim_json.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <numbers>
 
 namespace modeshaper::sim {
@@ -79,20 +81,36 @@ ResponseOptions ReadResponseOptions(const Reader& spec) {
 
 namespace {
 
+double PeriodOf(const ResponseOptions& o, const Reference* reference) {
+  return o.period > 0 ? o.period : (reference ? reference->period : 0.0);
+}
+
+Eigen::Index SamplesOf(double duration, double rate) {
+  return static_cast<Eigen::Index>(std::floor(duration * rate + 1e-9)) + 1;
+}
+
+Eigen::Index StrideOf(Eigen::Index samples, const ResponseOptions& o) {
+  return std::max<Eigen::Index>(1, (samples + o.max_output_samples - 1) / o.max_output_samples);
+}
+
+// Position in r.kept of sample index k (which must be kept).
+Eigen::Index ColumnOf(const LtiResponse& r, Eigen::Index k) {
+  return static_cast<Eigen::Index>(std::lower_bound(r.kept.begin(), r.kept.end(), k) - r.kept.begin());
+}
+
 Json FinalPeriodFidelity(const LtiResponse& r, double period, const Reference* reference) {
-  const double dt = r.times(1) - r.times(0);
-  const Eigen::Index per = static_cast<Eigen::Index>(std::llround(period / dt));
-  const Eigen::Index k = r.times.size();
+  const Eigen::Index per = static_cast<Eigen::Index>(std::llround(period / r.dt));
+  const Eigen::Index k = r.samples;
   if (per < 2 || per > k) return nullptr;
-  const Eigen::Index start = k - per;
-  Json out = {{"window_start", r.times(start)}, {"window_end", r.times(k - 1)}};
+  const Eigen::Index c0 = ColumnOf(r, k - per);  // the tail is kept whole: columns c0 .. c0 + per - 1
+  Json out = {{"window_start", r.times(c0)}, {"window_end", r.times(c0 + per - 1)}};
   Json vs_steady = Json::array(), vs_ref = Json::array();
   for (Eigen::Index i = 0; i < r.states.rows(); ++i) {
-    Eigen::VectorXd s = r.states.row(i).segment(start, per).transpose();
-    vs_steady.push_back(Correlation(s, r.steady.row(i).segment(start, per).transpose()));
+    Eigen::VectorXd s = r.states.row(i).segment(c0, per).transpose();
+    vs_steady.push_back(Correlation(s, r.steady.row(i).segment(c0, per).transpose()));
     if (reference != nullptr) {
       Eigen::VectorXd m(per);
-      for (Eigen::Index j = 0; j < per; ++j) m(j) = ReferenceAt(*reference, r.times(start + j))(i);
+      for (Eigen::Index j = 0; j < per; ++j) m(j) = ReferenceAt(*reference, r.times(c0 + j))(i);
       m.array() -= m.mean();
       vs_ref.push_back(Correlation(s, m));
     }
@@ -101,17 +119,27 @@ Json FinalPeriodFidelity(const LtiResponse& r, double period, const Reference* r
   if (reference != nullptr) out["correlation_vs_reference"] = vs_ref;
   // The last period at full rate, for plotting the steady shape (figs. 21, 27).
   Json times = Json::array();
-  for (Eigen::Index j = start; j < k; ++j) times.push_back(r.times(j));
-  out["samples"] = {{"times", times}, {"states", ToJson(Eigen::MatrixXd(r.states.middleCols(start, per)))}};
+  for (Eigen::Index j = 0; j < per; ++j) times.push_back(r.times(c0 + j));
+  out["samples"] = {{"times", times}, {"states", ToJson(Eigen::MatrixXd(r.states.middleCols(c0, per)))}};
   if (reference != nullptr) {
     Eigen::MatrixXd ref(r.states.rows(), per);
-    for (Eigen::Index j = 0; j < per; ++j) ref.col(j) = ReferenceAt(*reference, r.times(start + j));
+    for (Eigen::Index j = 0; j < per; ++j) ref.col(j) = ReferenceAt(*reference, r.times(c0 + j));
     out["samples"]["reference"] = ToJson(ref);
   }
   return out;
 }
 
 }  // namespace
+
+Sampling SamplingFor(const ResponseOptions& o, const Reference* reference, double duration, double rate) {
+  Sampling s;
+  const Eigen::Index samples = SamplesOf(duration, rate);
+  s.stride = StrideOf(samples, o);
+  s.period = PeriodOf(o, reference);
+  s.shape_threshold = o.shape_threshold;
+  if (s.period > 0) s.tail = static_cast<Eigen::Index>(std::llround(s.period * rate));
+  return s;
+}
 
 Json ResponseJson(const LtiResponse& r, const ResponseOptions& o, const Reference* reference) {
   Settling st = AmplitudeSettling(r, o.settling_tolerance);
@@ -123,22 +151,27 @@ Json ResponseJson(const LtiResponse& r, const ResponseOptions& o, const Referenc
                      {"reached", st.reached},
                      {"time", st.reached ? Json(st.time) : Json(nullptr)},
                      {"predicted_time", std::isfinite(st.predicted_time) ? Json(st.predicted_time) : Json(nullptr)}};
-  const double period = o.period > 0 ? o.period : (reference ? reference->period : 0.0);
-  if (period > 0 && r.times.size() > 1) {
-    const double shape = ShapeSettlingTime(r, period, o.shape_threshold);
+  const double period = PeriodOf(o, reference);
+  if (period > 0 && r.samples > 1) {
+    const double shape = r.shape_computed ? r.shape_time : ShapeSettlingTime(r, period, o.shape_threshold);
     out["settling"]["shape_threshold"] = o.shape_threshold;
     out["settling"]["shape_time"] = shape >= 0 ? Json(shape) : Json(nullptr);
     out["final_period"] = FinalPeriodFidelity(r, period, reference);
   }
-  const Eigen::Index k = r.times.size();
-  const Eigen::Index stride = std::max<Eigen::Index>(1, (k + o.max_output_samples - 1) / o.max_output_samples);
-  Json times = Json::array(), states = Json::array(), inputs = Json::array();
-  for (Eigen::Index j = 0; j < k; j += stride) times.push_back(r.times(j));
-  Eigen::Index cols = static_cast<Eigen::Index>(times.size());
-  Eigen::MatrixXd zs(r.states.rows(), cols), us(r.inputs.rows(), cols);
-  for (Eigen::Index c = 0; c < cols; ++c) {
-    zs.col(c) = r.states.col(c * stride);
-    us.col(c) = r.inputs.col(c * stride);
+  // Every stride-th sample; all of them are among the kept columns (see SamplingFor).
+  const Eigen::Index stride = StrideOf(r.samples, o);
+  std::vector<Eigen::Index> cols;
+  for (std::size_t c = 0; c < r.kept.size(); ++c) {
+    if (r.kept[c] % stride == 0) cols.push_back(static_cast<Eigen::Index>(c));
+  }
+  Json times = Json::array();
+  Eigen::MatrixXd zs(r.states.rows(), static_cast<Eigen::Index>(cols.size()));
+  Eigen::MatrixXd us(r.inputs.rows(), static_cast<Eigen::Index>(cols.size()));
+  for (std::size_t j = 0; j < cols.size(); ++j) {
+    const Eigen::Index c = cols[j], jj = static_cast<Eigen::Index>(j);
+    times.push_back(r.times(c));
+    zs.col(jj) = r.states.col(c);
+    us.col(jj) = r.inputs.col(c);
   }
   out["samples"] = {{"stride", stride}, {"times", times}, {"states", ToJson(zs)}, {"inputs", ToJson(us)}};
   return out;

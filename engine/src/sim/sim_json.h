@@ -27,8 +27,13 @@ struct ResponseOptions {
 };
 ResponseOptions ReadResponseOptions(const Reader& spec);
 
+// The samples ResponseJson needs: every stride-th (at most max_output_samples) and the last
+// period, with shape settling computed during the run. Pass it to SimulateLti.
+Sampling SamplingFor(const ResponseOptions& o, const Reference* reference, double duration, double rate);
+
 // Settling, final-period fidelity against the steady state (and a reference, if any), and the
-// response decimated to at most max_output_samples.
+// response decimated to at most max_output_samples. `r` from SimulateLti with SamplingFor(o, ...)
+// or with every sample kept.
 Json ResponseJson(const LtiResponse& r, const ResponseOptions& o, const Reference* reference);
 
 }  // namespace modeshaper::sim

@@ -70,8 +70,10 @@ JobKind SimulateKind() {
   k.validate = [](const Reader& spec) { ReadRun(spec); };
   k.run = [](const Reader& spec, JobContext& ctx) {
     Run r = ReadRun(spec);
-    sim::LtiResponse resp = sim::SimulateLti(r.sys.a, r.sys.b, r.u, r.z0, r.duration, r.rate, &ctx);
-    Json out = sim::ResponseJson(resp, r.response, r.reference ? &*r.reference : nullptr);
+    const sim::Reference* ref = r.reference ? &*r.reference : nullptr;
+    const sim::Sampling sampling = sim::SamplingFor(r.response, ref, r.duration, r.rate);
+    sim::LtiResponse resp = sim::SimulateLti(r.sys.a, r.sys.b, r.u, r.z0, r.duration, r.rate, &ctx, sampling);
+    Json out = sim::ResponseJson(resp, r.response, ref);
     out["states"] = r.sys.a.rows();
     out["inputs"] = r.sys.b.cols();
     out["forcing"] = sim::SinusoidsJson(r.u);

@@ -291,7 +291,6 @@ Json SimulationJson(const SpecifyProblem& p, const spec::SpecifyResult& r, const
   const auto u = spec::ForcingInput(o.exact ? *r.exact : *r.approx, r.omega);
   Eigen::VectorXd z0 = Eigen::VectorXd::Zero(r.states);
   if (!o.from_rest) z0 = sim::EvaluatePhasors(sim::SteadyStatePhasors(r.a, r.input_matrix, u), u, 0.0);
-  sim::LtiResponse resp = sim::SimulateLti(r.a, r.input_matrix, u, z0, o.duration, o.rate, &ctx);
   // Reference: the Fourier representation, sampled over one period.
   sim::Reference ref;
   ref.period = p.period;
@@ -299,6 +298,8 @@ Json SimulationJson(const SpecifyProblem& p, const spec::SpecifyResult& r, const
   Eigen::VectorXd times(k);
   for (int i = 0; i < k; ++i) times(i) = p.period * i / k;
   ref.states = spec::FourierRepresentation(r.x, p.period, times);
+  const sim::Sampling sampling = sim::SamplingFor(o.response, &ref, o.duration, o.rate);
+  sim::LtiResponse resp = sim::SimulateLti(r.a, r.input_matrix, u, z0, o.duration, o.rate, &ctx, sampling);
   Json out = sim::ResponseJson(resp, o.response, &ref);
   out["forcing"] = o.exact ? "exact" : "approximate";
   out["initial_state"] = o.from_rest ? "rest" : "steady_state";

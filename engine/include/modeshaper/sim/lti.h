@@ -29,20 +29,37 @@ Eigen::MatrixXcd SteadyStatePhasors(const Eigen::MatrixXd& a, const Eigen::Matri
                                     const SinusoidalInput& u);
 Eigen::VectorXd EvaluatePhasors(const Eigen::MatrixXcd& phasors, const SinusoidalInput& u, double t);
 
+// Which samples SimulateLti keeps. The default keeps all K of them; a caller that reports only a
+// decimated trace and the last period keeps those, so memory is O(N (K / stride + tail) + K)
+// instead of O(N K) (5e6 samples of 16 states would otherwise take 1.3 GB), and gets the shape
+// settling time computed on the fly.
+struct Sampling {
+  Eigen::Index stride = 1;        // keep samples k with k % stride == 0
+  Eigen::Index tail = 0;          // and the last `tail` samples
+  double period = 0;              // > 0: compute shape_time on the fly for this period
+  double shape_threshold = 0.99;
+};
+
 struct LtiResponse {
-  Eigen::VectorXd times;
-  Eigen::MatrixXd states;      // N x K
-  Eigen::MatrixXd inputs;      // m x K
-  Eigen::MatrixXd steady;      // N x K periodic steady state
-  Eigen::VectorXd transient;   // infinity norm of z - z_ss per sample
-  double steady_amplitude = 0; // max |z_ss| over the samples
-  double spectral_abscissa = 0;// max Re lambda(A)
+  double dt = 0;                  // 1 / rate
+  Eigen::Index samples = 0;       // K, all computed samples t_k = k dt
+  std::vector<Eigen::Index> kept; // indices k of the stored columns, increasing
+  Eigen::VectorXd times;          // t_k of the stored columns
+  Eigen::MatrixXd states;         // N x stored
+  Eigen::MatrixXd inputs;         // m x stored
+  Eigen::MatrixXd steady;         // N x stored periodic steady state
+  Eigen::VectorXd transient;      // infinity norm of z - z_ss, every one of the K samples
+  double steady_amplitude = 0;    // max |z_ss| over the K samples
+  double spectral_abscissa = 0;   // max Re lambda(A)
+  bool shape_computed = false;    // shape_time below is valid (Sampling::period > 0)
+  double shape_time = -1;         // as ShapeSettlingTime, -1 when never
+  bool KeptAll() const { return static_cast<Eigen::Index>(kept.size()) == samples; }
 };
 
 // Samples at t_k = k / rate, k = 0..floor(duration * rate). ctx (optional) is polled for cancel.
 LtiResponse SimulateLti(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const SinusoidalInput& u,
                         const Eigen::VectorXd& z0, double duration, double rate,
-                        const JobContext* ctx = nullptr);
+                        const JobContext* ctx = nullptr, const Sampling& sampling = {});
 
 // eq. 16: rho = int s m / sqrt(int s^2 int m^2), on uniformly sampled signals.
 double Correlation(const Eigen::VectorXd& s, const Eigen::VectorXd& m);
@@ -56,7 +73,8 @@ struct Settling {
 Settling AmplitudeSettling(const LtiResponse& r, double tolerance);
 
 // First period start t (multiple of the period) from which the simulated window [t, t+P)
-// correlates with the steady state at >= threshold for every state. -1 when never.
+// correlates with the steady state at >= threshold for every state. -1 when never. Needs every
+// sample kept (the default Sampling); otherwise use the on-the-fly LtiResponse::shape_time.
 double ShapeSettlingTime(const LtiResponse& r, double period, double threshold);
 
 }  // namespace modeshaper::sim
