@@ -49,7 +49,7 @@ def render(ctx):
         for p in f.at("points").items():
             rows.append([front_label(f), p.number("phi"), p.get("j1").value, p.get("j2").value,
                          "yes" if p.boolean("phi_met") else "no", "yes" if p.boolean("dominated") else "",
-                         p.string("status", ""), p.integer("starts", None)])
+                         p.string("status", ""), p.string("source", ""), p.integer("starts", None)])
     rep.add(Section("Fronts", figures=[fronts_figure(ctx, fronts)], tables=[Table(
-        "Front points", ["actuator set", "bound φ on J2", "J1", "J2", "φ met", "dominated", "status", "starts"], rows)]))
+        "Front points", ["actuator set", "bound φ on J2", "J1", "J2", "φ met", "dominated", "status", "best from", "starts"], rows)]))
     return rep
