@@ -52,7 +52,11 @@
     </participant>
 
     <!-- Job requests and cancels: every sample must arrive; bounded so a flood cannot
-         exhaust memory (admission answers BUSY long before these limits). -->
+         exhaust memory (admission answers BUSY long before these limits). Two samples per
+         instance: the request and the unregister the SDK writes once it is answered. With one,
+         KEEP_ALL makes unregister_instance wait until the request is acknowledged (a heartbeat
+         period, 10 ms), and inside a reception callback (where the acknowledgement would be
+         processed) for max_blocking_time: 1 s per job, the benchmark stall of issue 6. -->
     <data_writer profile_name="modeshaper.request_writer">
       <qos>
         <reliability>
@@ -65,9 +69,9 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>100000</max_samples>
+          <max_samples>200000</max_samples>
           <max_instances>100000</max_instances>
-          <max_samples_per_instance>1</max_samples_per_instance>
+          <max_samples_per_instance>2</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
       <times>
@@ -82,9 +86,9 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>100000</max_samples>
+          <max_samples>200000</max_samples>
           <max_instances>100000</max_instances>
-          <max_samples_per_instance>1</max_samples_per_instance>
+          <max_samples_per_instance>2</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
     </data_reader>

@@ -39,7 +39,7 @@ data:
           </qos>
           <topic>
             <historyQos><kind>KEEP_ALL</kind></historyQos>
-            <resourceLimitsQos><max_samples>100000</max_samples><max_instances>100000</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos>
+            <resourceLimitsQos><max_samples>200000</max_samples><max_instances>100000</max_instances><max_samples_per_instance>2</max_samples_per_instance></resourceLimitsQos>
           </topic>
           <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
         </data_writer>
@@ -47,7 +47,7 @@ data:
           <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
           <topic>
             <historyQos><kind>KEEP_ALL</kind></historyQos>
-            <resourceLimitsQos><max_samples>100000</max_samples><max_instances>100000</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos>
+            <resourceLimitsQos><max_samples>200000</max_samples><max_instances>100000</max_instances><max_samples_per_instance>2</max_samples_per_instance></resourceLimitsQos>
           </topic>
         </data_reader>
         <data_writer profile_name="modeshaper.state_writer">

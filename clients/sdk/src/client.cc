@@ -9,6 +9,7 @@
 #include <set>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include <unistd.h>
 
@@ -153,6 +154,21 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   std::map<std::string, Server> servers;
   std::multiset<Prefix> matched_request_readers;  // by participant
   std::multiset<Prefix> matched_control_readers;  // by participant
+  std::mutex release_mu;
+  std::vector<bus::JobId> answered;  // request instances to unregister (by Submit's thread)
+
+  void ReleaseAnswered() {
+    std::vector<bus::JobId> ids;
+    {
+      std::lock_guard<std::mutex> lock(release_mu);
+      ids.swap(answered);
+    }
+    for (const auto& id : ids) {
+      bus::JobRequest key;
+      key.job_id(id);
+      request_writer->unregister_instance(&key, fdds::HANDLE_NIL);
+    }
+  }
 
   ~Impl() override {
     if (participant != nullptr) {
@@ -169,8 +185,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     participant = bus::CreateParticipant(bus::ResolveDomain(options.domain), "modeshaper-sdk:" + options.client_id, &why);
     if (participant == nullptr) throw std::runtime_error(why);
     auto topic = [&](const char* name, fdds::TopicDataType* t) {
-      fdds::TypeSupport ts(t);
-      ts.register_type(participant);
+      fdds::TypeSupport ts = bus::RegisterType(participant, t);
       fdds::Topic* created = participant->create_topic(name, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
       if (created == nullptr) throw std::runtime_error(std::string("cannot create topic ") + name);
       return created;
@@ -248,11 +263,16 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       std::lock_guard<std::mutex> lock(p->mu);
       if (p->done) continue;
       p->done = true;
-      // The answer proves the request arrived: release its instance so that the request
-      // writer's instance limit bounds jobs in flight, not jobs ever sent.
-      bus::JobRequest key;
-      key.job_id(r.job_id());
-      request_writer->unregister_instance(&key, fdds::HANDLE_NIL);
+      // The answer proves the request arrived: its instance is released (so that the request
+      // writer's instance limit bounds jobs in flight, not jobs ever sent) by the next
+      // Submit, not here. This callback runs on the reception thread that also delivers the
+      // server's acknowledgements; an unregister that must wait for one (KEEP_ALL, the
+      // instance's sample not yet acknowledged) would block it for max_blocking_time (1 s per
+      // answer: the stall the service benchmark saw).
+      {
+        std::lock_guard<std::mutex> rl(release_mu);
+        answered.push_back(r.job_id());
+      }
       Outcome o = FromSample(r);
       p->status.state = o.state;
       p->promise.set_value(std::move(o));
@@ -421,6 +441,7 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
   req.kind(kind);
   req.job_json(job_json);
   req.deadline_s(options.deadline_s);
+  impl_->ReleaseAnswered();
   if (!impl_->request_writer->write(&req)) {
     std::lock_guard<std::mutex> lock(impl_->mu);
     impl_->pending.erase(job.id_);
