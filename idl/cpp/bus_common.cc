@@ -64,6 +64,14 @@ fdds::DomainParticipant* CreateParticipant(int domain, const std::string& name, 
   return p;
 }
 
+fdds::TypeSupport RegisterType(fdds::DomainParticipant* participant, fdds::TopicDataType* type) {
+  type->auto_fill_type_information(false);
+  type->auto_fill_type_object(false);
+  fdds::TypeSupport ts(type);
+  ts.register_type(participant);
+  return ts;
+}
+
 void DeleteParticipant(fdds::DomainParticipant* participant) {
   if (participant == nullptr) return;
   participant->delete_contained_entities();

@@ -7,6 +7,7 @@
 #include <string>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "modeshaper_bus.h"
 
@@ -49,6 +50,14 @@ int ResolveDomain(int domain);
 // A participant from the modeshaper participant profile; nullptr and *why on failure.
 eprosima::fastdds::dds::DomainParticipant* CreateParticipant(int domain, const std::string& name,
                                                              std::string* why);
+// Registers `type` with the participant (taking ownership) and returns its TypeSupport.
+// Discovery carries no XTypes TypeInformation / TypeObject: Fast DDS 2.9 encodes
+// PID_TYPE_INFORMATION in a form Cyclone DDS 0.10 rejects as invalid, and Cyclone then drops
+// the whole endpoint announcement (no match at all). Matching falls back to the type name on
+// both sides; the @final types have one wire layout. The TypeObjects stay registered locally,
+// which is all the SDK's content filters need.
+eprosima::fastdds::dds::TypeSupport RegisterType(eprosima::fastdds::dds::DomainParticipant* participant,
+                                                 eprosima::fastdds::dds::TopicDataType* type);
 // Deletes every entity of the participant, then the participant.
 void DeleteParticipant(eprosima::fastdds::dds::DomainParticipant* participant);
 

@@ -149,8 +149,7 @@ bool ValidServerId(const std::string& id) {
 }
 
 fdds::Topic* MakeTopic(fdds::DomainParticipant* p, const char* name, fdds::TopicDataType* type) {
-  fdds::TypeSupport ts(type);
-  ts.register_type(p);
+  fdds::TypeSupport ts = modeshaper::bus::RegisterType(p, type);
   return p->create_topic(name, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
 }
 

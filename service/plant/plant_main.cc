@@ -215,10 +215,8 @@ int main(int argc, char** argv) {
     std::cerr << "modeshaper-plant: " << why << "\n";
     return 2;
   }
-  fdds::TypeSupport state_type(new modeshaper::bus::PlantStatePubSubType());
-  fdds::TypeSupport cmd_type(new modeshaper::bus::PlantCommandPubSubType());
-  state_type.register_type(participant);
-  cmd_type.register_type(participant);
+  fdds::TypeSupport state_type = modeshaper::bus::RegisterType(participant, new modeshaper::bus::PlantStatePubSubType());
+  fdds::TypeSupport cmd_type = modeshaper::bus::RegisterType(participant, new modeshaper::bus::PlantCommandPubSubType());
   auto* state_topic = participant->create_topic(modeshaper::bus::kPlantStateTopic, state_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   auto* cmd_topic = participant->create_topic(modeshaper::bus::kPlantCommandTopic, cmd_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   auto* writer = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT)

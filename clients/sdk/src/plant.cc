@@ -69,10 +69,8 @@ PlantLink::PlantLink(PlantOptions options) : impl_(std::make_unique<Impl>()) {
   auto* p = bus::CreateParticipant(bus::ResolveDomain(impl_->options.domain), "modeshaper-plant-link", &why);
   if (p == nullptr) throw std::runtime_error(why);
   impl_->participant = p;
-  fdds::TypeSupport cmd(new bus::PlantCommandPubSubType());
-  cmd.register_type(p);
-  fdds::TypeSupport st(new bus::PlantStatePubSubType());
-  st.register_type(p);
+  fdds::TypeSupport cmd = bus::RegisterType(p, new bus::PlantCommandPubSubType());
+  fdds::TypeSupport st = bus::RegisterType(p, new bus::PlantStatePubSubType());
   auto* cmd_topic = p->create_topic(bus::kPlantCommandTopic, cmd.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   impl_->state_topic = p->create_topic(bus::kPlantStateTopic, st.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   auto* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
