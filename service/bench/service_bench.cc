@@ -1,10 +1,15 @@
 // Service benchmarks (issue 6), every figure beside its baseline measured in the same run:
 //   1. a bare Fast DDS request/reply pair (this program's `echo` child process, same profiles,
-//      same listener-based reception): round trip p50 / p99, pairs per second with W in flight;
+//      same QoS, same JobRequest payload as the small job, listener-based reception): round
+//      trip p50 / p99 sequentially, pairs per second with W in flight;
 //   2. a small job through modeshaperd (SDK -> server -> job store -> engine -> reply):
-//      round trip p50 / p99, jobs per second with W in flight.
-// Usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W]   (needs a server)
-//        service_bench echo                                                    (the baseline peer)
+//      round trip p50 / p99 sequentially, jobs per second with W in flight;
+//   3. with --plant ID: the plant's PlantState stream as a subscriber receives it: the error of
+//      every inter-arrival period against the nominal 1 / rate (p50 / p99 / max), lost samples.
+// Usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W]
+//                      [--plant ID --rate HZ --plant-seconds S]          (needs a server)
+//        service_bench echo                                              (the baseline peer)
+// service/bench/run.sh starts a private server and plant and runs it.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -32,6 +37,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <nlohmann/json.hpp>
 
 #include "bus_common.h"
@@ -44,13 +50,15 @@ namespace fdds = eprosima::fastdds::dds;
 using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 using Clock = std::chrono::steady_clock;
 using modeshaper::bus::JobRequest;
+using modeshaper::bus::PlantState;
 
 constexpr const char* kPingTopic = "modeshaper_bench/ping";
 constexpr const char* kPongTopic = "modeshaper_bench/pong";
 
 struct Stats {
-  double p50_us = 0, p99_us = 0, rate = 0;
-  std::size_t count = 0;
+  double p50_us = 0, p99_us = 0, max_us = 0, rate = 0;
+  std::size_t count = 0, completed = 0;
+  std::string stalled;  // non-empty: what was outstanding when no answer came for 10 s
 };
 
 double Percentile(std::vector<double> v, double q) {
@@ -59,7 +67,9 @@ double Percentile(std::vector<double> v, double q) {
   return v[static_cast<std::size_t>(q * (v.size() - 1))];
 }
 
-// A minimal request/reply endpoint pair on JobRequest samples (a 100-byte-ish payload).
+// A minimal request/reply pair with the service's QoS on both hops and its request payload:
+// ping = the request profile (RELIABLE, KEEP_ALL, VOLATILE), pong = the keyed-state profile
+// (RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per key), JobRequest samples keyed by a job id.
 struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
   fdds::DomainParticipant* participant = nullptr;
   fdds::DataWriter* writer = nullptr;
@@ -69,7 +79,10 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
   std::condition_variable cv;
   std::map<std::uint64_t, Clock::time_point> sent;
   std::vector<double> rtt_us;
+  std::vector<std::uint64_t> answered;  // request instances to release (by the sending thread)
   std::atomic<std::uint64_t> received{0};
+  std::atomic<std::uint64_t> unregister_failures{0};
+  std::vector<double> unregister_us;  // time each unregister_instance call took
   int matched = 0;
 
   void Open(bool as_echo) {
@@ -78,16 +91,13 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
     if (!modeshaper::bus::LoadProfiles("", &why)) throw std::runtime_error(why);
     participant = modeshaper::bus::CreateParticipant(modeshaper::bus::ResolveDomain(-1), "bench", &why);
     if (!participant) throw std::runtime_error(why);
-    fdds::TypeSupport ts(new modeshaper::bus::JobRequestPubSubType());
-    ts.register_type(participant);
+    fdds::TypeSupport ts = modeshaper::bus::RegisterType(participant, new modeshaper::bus::JobRequestPubSubType());
     auto* ping = participant->create_topic(kPingTopic, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     auto* pong = participant->create_topic(kPongTopic, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     auto* pub = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     auto* sub = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     reader = sub->create_datareader_with_profile(
         echo ? ping : pong, echo ? modeshaper::bus::kRequestReaderProfile : modeshaper::bus::kStateReaderProfile, this);
-    // Requests with the request profile, replies with the keyed-state profile: the QoS the
-    // service uses for the same two hops.
     writer = pub->create_datawriter_with_profile(
         echo ? pong : ping, echo ? modeshaper::bus::kStateWriterProfile : modeshaper::bus::kRequestWriterProfile, this);
     if (!reader || !writer) throw std::runtime_error("bench endpoints");
@@ -119,16 +129,29 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
         rtt_us.push_back(std::chrono::duration<double, std::micro>(now - it->second).count());
         sent.erase(it);
       }
-      // As the SDK does: release the answered request's instance.
-      writer->unregister_instance(&s, fdds::HANDLE_NIL);
+      answered.push_back(key);
       ++received;
       cv.notify_all();
     }
   }
-  void Send(std::uint64_t key, const std::string& payload) {
-    JobRequest s;
+  void Send(std::uint64_t key, JobRequest& s) {
+    // As the SDK does, answered request instances are released; here by the sending thread,
+    // never inside the reception callback (which also processes the acknowledgements that
+    // the writer's KEEP_ALL history waits for).
+    std::vector<std::uint64_t> release;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      release.swap(answered);
+      sent[key] = Clock::now();
+    }
+    for (std::uint64_t k : release) {
+      JobRequest r;
+      std::copy_n(reinterpret_cast<const std::uint8_t*>(&k), 8, r.job_id().begin());
+      const auto t0 = Clock::now();
+      if (writer->unregister_instance(&r, fdds::HANDLE_NIL) != ReturnCode::RETCODE_OK) ++unregister_failures;
+      unregister_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
     std::copy_n(reinterpret_cast<const std::uint8_t*>(&key), 8, s.job_id().begin());
-    s.job_json(payload);
     {
       std::lock_guard<std::mutex> lock(mu);
       sent[key] = Clock::now();
@@ -147,35 +170,55 @@ int Echo() {
   return 0;
 }
 
-// Runs `one(key)` sequentially `count` times, then with `inflight` outstanding for `seconds`.
+// Runs `start(i)` then waits for it, `count` times (latency), then keeps `inflight`
+// outstanding for `seconds` (throughput). `wait_done(n)` waits until n have completed or 10 s
+// pass without progress, and returns how many have completed.
 template <class Start, class Done>
 Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start start, Done wait_done,
               std::vector<double>* rtt) {
   Stats st;
-  for (std::size_t i = 0; i < count; ++i) {
-    start(i);
-    wait_done(i + 1);
+  std::size_t done = 0, issued = 0;
+  auto stall = [&](const char* phase) {
+    st.stalled = std::string(phase) + ": " + std::to_string(issued - done) + " outstanding after " +
+                 std::to_string(done) + " completed";
+  };
+  for (; issued < count;) {
+    start(issued++);
+    done = wait_done(issued);
+    if (done < issued) {
+      stall("latency");
+      break;
+    }
   }
   st.p50_us = Percentile(*rtt, 0.5);
   st.p99_us = Percentile(*rtt, 0.99);
+  st.max_us = Percentile(*rtt, 1.0);
   st.count = rtt->size();
-  // Throughput: keep `inflight` outstanding.
-  std::size_t issued = count, completed_base = count;
+  if (!st.stalled.empty()) return st;
+  const std::size_t base = done;
   const auto t0 = Clock::now();
   const auto end = t0 + std::chrono::duration<double>(seconds);
-  std::size_t done = completed_base;
   while (Clock::now() < end) {
     while (issued - done < inflight) start(issued++);
+    const std::size_t before = done;
     done = wait_done(done + 1);
+    if (done == before) {
+      stall("throughput");
+      break;
+    }
   }
-  done = wait_done(issued);
-  st.rate = (done - completed_base) / std::chrono::duration<double>(Clock::now() - t0).count();
+  if (st.stalled.empty()) {
+    done = wait_done(issued);
+    if (done < issued) stall("throughput drain");
+  }
+  st.completed = done;
+  st.rate = (done - base) / std::chrono::duration<double>(Clock::now() - t0).count();
   return st;
 }
 
 std::string SmallJob() {
-  // A small job: the exact response of a damped oscillator, 11 samples (the engine needs about
-  // 0.2 ms for it on this machine; `modeshaper run` reports its wall_time_s).
+  // A small job: the exact response of a damped oscillator, 11 samples (the engine needs tens
+  // of microseconds for it; the result reports wall_time_s).
   nlohmann::json job = {
       {"kind", "simulate"},
       {"spec",
@@ -188,24 +231,111 @@ std::string SmallJob() {
   return job.dump();
 }
 
+nlohmann::json StatsJson(const Stats& s, const char* rate_name) {
+  nlohmann::json j = {{"p50_us", s.p50_us}, {"p99_us", s.p99_us}, {"max_us", s.max_us}, {"latency_samples", s.count},
+                      {rate_name, s.rate}};
+  if (!s.stalled.empty()) j["stalled"] = s.stalled;
+  return j;
+}
+
+// The plant's PlantState stream as received: inter-arrival periods against the nominal one.
+struct PlantWatch : public fdds::DataReaderListener {
+  std::string plant_id;
+  std::mutex mu;
+  std::vector<std::int64_t> arrivals_ns;
+  std::vector<std::uint64_t> seqs;
+  void on_data_available(fdds::DataReader* r) override {
+    PlantState s;
+    fdds::SampleInfo info;
+    while (r->take_next_sample(&s, &info) == ReturnCode::RETCODE_OK) {
+      if (!info.valid_data || s.plant_id() != plant_id) continue;
+      timespec now{};
+      clock_gettime(CLOCK_MONOTONIC, &now);
+      std::lock_guard<std::mutex> lock(mu);
+      arrivals_ns.push_back(static_cast<std::int64_t>(now.tv_sec) * 1000000000LL + now.tv_nsec);
+      seqs.push_back(s.seq());
+    }
+  }
+};
+
+nlohmann::json MeasurePlant(const std::string& plant_id, double rate, double seconds) {
+  std::string why;
+  if (!modeshaper::bus::LoadProfiles("", &why)) throw std::runtime_error(why);
+  auto* p = modeshaper::bus::CreateParticipant(modeshaper::bus::ResolveDomain(-1), "bench-plant-watch", &why);
+  if (!p) throw std::runtime_error(why);
+  PlantWatch watch;
+  watch.plant_id = plant_id;
+  fdds::TypeSupport ts = modeshaper::bus::RegisterType(p, new modeshaper::bus::PlantStatePubSubType());
+  auto* topic = p->create_topic(modeshaper::bus::kPlantStateTopic, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  auto* reader = p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT)
+                     ->create_datareader_with_profile(topic, modeshaper::bus::kPlantStateReaderProfile, &watch);
+  if (!reader) throw std::runtime_error("plant state reader");
+  // Wait for the first sample, then record for `seconds`.
+  const auto give_up = Clock::now() + std::chrono::seconds(15);
+  while (Clock::now() < give_up) {
+    std::lock_guard<std::mutex> lock(watch.mu);
+    if (!watch.arrivals_ns.empty()) break;
+  }
+  {
+    std::lock_guard<std::mutex> lock(watch.mu);
+    watch.arrivals_ns.clear();
+    watch.seqs.clear();
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  reader->set_listener(nullptr);
+  std::vector<std::int64_t> t;
+  std::vector<std::uint64_t> seq;
+  {
+    std::lock_guard<std::mutex> lock(watch.mu);
+    t = watch.arrivals_ns;
+    seq = watch.seqs;
+  }
+  modeshaper::bus::DeleteParticipant(p);
+  const double period_ns = 1e9 / rate;
+  std::vector<double> err_us;
+  std::uint64_t lost = 0, reordered = 0;
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    if (seq[i] <= seq[i - 1]) {
+      ++reordered;
+      continue;
+    }
+    lost += seq[i] - seq[i - 1] - 1;
+    // Period error per published period (a gap after a lost sample spans several).
+    const double periods = static_cast<double>(seq[i] - seq[i - 1]);
+    err_us.push_back(std::abs((t[i] - t[i - 1]) - periods * period_ns) / 1e3);
+  }
+  return {{"plant_id", plant_id}, {"rate_hz", rate}, {"received", t.size()}, {"lost", lost}, {"reordered", reordered},
+          {"period_error_us", {{"p50", Percentile(err_us, 0.5)}, {"p99", Percentile(err_us, 0.99)},
+                               {"p999", Percentile(err_us, 0.999)}, {"max", Percentile(err_us, 1.0)}}}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> a(argv + 1, argv + argc);
   if (!a.empty() && a[0] == "echo") return Echo();
-  std::string server;
+  std::string server, plant;
   std::size_t count = 2000, inflight = 16;
-  double seconds = 5;
+  double seconds = 5, plant_rate = 1000, plant_seconds = 10;
   for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
     if (a[i] == "--server") server = a[i + 1];
     else if (a[i] == "--count") count = std::stoul(a[i + 1]);
     else if (a[i] == "--seconds") seconds = std::stod(a[i + 1]);
     else if (a[i] == "--inflight") inflight = std::stoul(a[i + 1]);
+    else if (a[i] == "--plant") plant = a[i + 1];
+    else if (a[i] == "--rate") plant_rate = std::stod(a[i + 1]);
+    else if (a[i] == "--plant-seconds") plant_seconds = std::stod(a[i + 1]);
     else {
-      std::cerr << "usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W] | echo\n";
+      std::cerr << "usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W] "
+                   "[--plant ID --rate HZ --plant-seconds S] | echo\n";
       return 2;
     }
   }
+  if (a.size() % 2 != 0) {
+    std::cerr << "service_bench: every option takes a value\n";
+    return 2;
+  }
+  const std::string job = SmallJob();
 
   // 1. Bare Fast DDS request/reply against an echo child process.
   const pid_t child = fork();
@@ -215,6 +345,7 @@ int main(int argc, char** argv) {
     _exit(127);
   }
   Stats bare;
+  std::uint64_t bare_unregister_failures = 0;
   {
     Pair p;
     p.Open(false);
@@ -227,17 +358,30 @@ int main(int argc, char** argv) {
       }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let both directions match
-    const std::string payload(100, 'x');
-    auto start = [&](std::size_t i) { p.Send(i + 1, payload); };
+    JobRequest req;
+    req.client_id("service-bench");
+    req.target(server.empty() ? "s1" : server);
+    req.kind("simulate");
+    req.job_json(job);
+    auto start = [&](std::size_t i) { p.Send(i + 1, req); };
     auto wait_done = [&](std::size_t n) {
       std::unique_lock<std::mutex> lock(p.mu);
-      p.cv.wait_for(lock, std::chrono::seconds(5), [&] { return p.received >= n; });
+      std::uint64_t last = p.received;
+      while (p.received < n) {
+        if (!p.cv.wait_for(lock, std::chrono::seconds(10), [&] { return p.received >= n || p.received != last; })) break;
+        last = p.received;
+      }
       return static_cast<std::size_t>(p.received.load());
     };
     bare = Measure(count, seconds, inflight, start, wait_done, &p.rtt_us);
+    bare_unregister_failures = p.unregister_failures;
+    std::cerr << "bare: unregister_instance p50 " << Percentile(p.unregister_us, 0.5) << " us, p99 "
+              << Percentile(p.unregister_us, 0.99) << " us over " << p.unregister_us.size() << " calls\n";
   }
   kill(child, SIGTERM);
   waitpid(child, nullptr, 0);
+  std::cerr << "bare Fast DDS: p50 " << bare.p50_us << " us, p99 " << bare.p99_us << " us, " << bare.rate
+            << " pairs/s" << (bare.stalled.empty() ? "" : " STALLED " + bare.stalled) << "\n";
 
   // 2. The same through modeshaperd.
   modeshaper::sdk::ClientOptions copts;
@@ -247,9 +391,7 @@ int main(int argc, char** argv) {
     std::cerr << "service_bench: no modeshaperd on the domain\n";
     return 1;
   }
-  const std::string job = SmallJob();
-  std::mutex mu;
-  std::vector<double> rtt;
+  std::vector<double> rtt, engine_s, server_s;
   std::deque<std::pair<modeshaper::sdk::Job, Clock::time_point>> outstanding;
   std::size_t done = 0, failures = 0;
   std::string first_error;
@@ -260,7 +402,11 @@ int main(int argc, char** argv) {
     while (done < n && !outstanding.empty()) {
       auto& [j, t] = outstanding.front();
       const modeshaper::sdk::Outcome o = j.Wait(std::chrono::seconds(10));
+      if (o.error_code == "timeout") break;
       rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t).count());
+      server_s.push_back(o.wall_time_s * 1e6);
+      const auto doc = nlohmann::json::parse(o.result_json, nullptr, false);
+      if (!doc.is_discarded() && doc.contains("wall_time_s")) engine_s.push_back(doc["wall_time_s"].get<double>() * 1e6);
       if (!o.ok) {
         ++failures;
         if (first_error.empty()) first_error = o.error_code + ": " + o.error_message;
@@ -272,13 +418,28 @@ int main(int argc, char** argv) {
   };
   const Stats svc = Measure(count, seconds, inflight, start, wait_done, &rtt);
   if (failures > 0) std::cerr << "service_bench: " << failures << " jobs failed, first: " << first_error << "\n";
+  std::cerr << "service: p50 " << svc.p50_us << " us, p99 " << svc.p99_us << " us, " << svc.rate << " jobs/s"
+            << (svc.stalled.empty() ? "" : " STALLED " + svc.stalled) << "\n";
 
   nlohmann::json out = {
       {"count", count}, {"inflight", inflight}, {"seconds", seconds},
-      {"bare_fastdds", {{"p50_us", bare.p50_us}, {"p99_us", bare.p99_us}, {"pairs_per_s", bare.rate}}},
-      {"service_small_job", {{"p50_us", svc.p50_us}, {"p99_us", svc.p99_us}, {"jobs_per_s", svc.rate}, {"failures", failures}}},
+      {"bare_fastdds", StatsJson(bare, "pairs_per_s")},
+      {"service_small_job", StatsJson(svc, "jobs_per_s")},
       {"ratio_service_over_bare", {{"p50", svc.p50_us / bare.p50_us}, {"p99", svc.p99_us / bare.p99_us},
-                                   {"throughput", svc.rate / bare.rate}}}};
+                                   {"throughput", bare.rate > 0 ? svc.rate / bare.rate : 0}}},
+      {"targets", {{"p50_us", 500}, {"p99_us", 2000}, {"jobs_per_s", 5000}}},
+      {"service_breakdown_us",
+       {{"server_wall_p50", Percentile(server_s, 0.5)}, {"server_wall_p99", Percentile(server_s, 0.99)},
+        {"engine_p50", Percentile(engine_s, 0.5)}, {"engine_p99", Percentile(engine_s, 0.99)}}}};
+  out["service_small_job"]["failures"] = failures;
+  out["bare_fastdds"]["unregister_failures"] = bare_unregister_failures;
+  if (!plant.empty()) {
+    out["plant_state"] = MeasurePlant(plant, plant_rate, plant_seconds);
+    const auto& e = out["plant_state"]["period_error_us"];
+    std::cerr << "plant " << plant << " @ " << plant_rate << " Hz as received: period error p50 " << e["p50"]
+              << " us, p99 " << e["p99"] << " us, max " << e["max"] << " us, lost " << out["plant_state"]["lost"] << "\n";
+  }
   std::cout << out.dump(2) << "\n";
-  return failures > 0 ? 1 : 0;
+  const bool stalled = !bare.stalled.empty() || !svc.stalled.empty();
+  return failures > 0 || stalled ? 1 : 0;
 }

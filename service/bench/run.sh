@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The service benchmark (issue 6; docs/benchmarks.md, "service"): starts a private modeshaperd
+# and a 1 kHz plant in a DDS domain of their own, runs service_bench (bare Fast DDS pair, small
+# jobs through the server, plant state as received), prints its JSON and the machine's load,
+# and cleans up. Usage: service/bench/run.sh [service_bench options...]
+#   MODESHAPER_BUILD   CMake build tree (default build-service), with service_bench and the plant
+#   MODESHAPERD        server binary (default target/release/modeshaperd)
+#   BENCH_WORKERS      server workers (default 2)
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
+BUILD="${MODESHAPER_BUILD:-$ROOT/build-service}"
+SERVER="${MODESHAPERD:-$ROOT/target/release/modeshaperd}"
+BENCH="$BUILD/service/service_bench"
+PLANT="$BUILD/service/plant/modeshaper-plant"
+for f in "$SERVER" "$BENCH" "$PLANT"; do
+  [ -x "$f" ] || { echo "run.sh: $f is missing (build modeshaperd, service_bench, modeshaper_plant)" >&2; exit 2; }
+done
+DIR="$(mktemp -d /tmp/modeshaper-bench-XXXXXX)"
+export MODESHAPER_DDS_DOMAIN="${MODESHAPER_DDS_DOMAIN:-$((200 + $$ % 30))}"
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  fastdds shm clean >/dev/null 2>&1 || true
+  rm -rf "$DIR"
+}
+trap cleanup EXIT
+
+cat > "$DIR/design.json" <<'EOF'
+{"system": {"a": {"rows": 2, "cols": 2, "data": [0.0, 1.0, -4.0, -0.2]},
+            "b": {"rows": 2, "cols": 1, "data": [0.0, 1.0]}},
+ "forcing": [{"omega": 1.0, "amplitude": [1.0]}]}
+EOF
+"$SERVER" --server-id bench --store "$DIR/bench.db" --http off --workers "${BENCH_WORKERS:-2}" \
+  --log warn 2>"$DIR/server.log" &
+pids+=($!)
+"$PLANT" --plant-id bench-plant --rate 1000 --design "$DIR/design.json" --start \
+  --jitter-report "$DIR/plant_jitter.json" 2>"$DIR/plant.log" &
+plant_pid=$!
+pids+=($plant_pid)
+sleep 1
+echo "machine: $(nproc) CPUs, $(uname -sr), load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+"$BENCH" --server bench --plant bench-plant --rate 1000 "$@" > "$DIR/bench.json"
+rc=$?
+echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+# The plant's own view of its schedule (publisher side), beside what the subscriber saw.
+kill -TERM "$plant_pid"
+wait "$plant_pid" || true
+/usr/bin/python3 - "$DIR/bench.json" "$DIR/plant_jitter.json" <<'EOF'
+import json, sys
+doc = json.load(open(sys.argv[1]))
+try:
+    pub = json.load(open(sys.argv[2]))
+    doc.setdefault("plant_state", {})["publisher_side_ns"] = {"lateness": pub["lateness_ns"], "interval": pub["interval_ns"]}
+except (OSError, ValueError, KeyError):
+    pass
+print(json.dumps(doc, indent=2))
+EOF
+exit $rc
