@@ -76,6 +76,8 @@ TEST_P(KnownStructure, RecoversTheHiddenEntriesFromAPerturbedStart) {
 
 INSTANTIATE_TEST_SUITE_P(Sizes, KnownStructure,
                          ::testing::Combine(::testing::Values(4, 6, 10, 16), ::testing::Values(1u, 2u, 3u)));
+// Larger N through the sparse path and the block null space (20 eigenvalue pairs, 3,280 unknowns).
+INSTANTIATE_TEST_SUITE_P(Large, KnownStructure, ::testing::Combine(::testing::Values(40), ::testing::Values(1u)));
 
 TEST(DualDomain, ConvergesFromTheNominalDesignOnARandomMassChain) {
   for (int n : {6, 12, 20}) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "assign/block_null_space.h"
 #include "assign/dual_domain_system.h"
 #include "modeshaper/assignment.h"
 #include "modeshaper/error.h"
@@ -17,7 +18,19 @@ using cd = std::complex<double>;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kRepeatedTolerance = 1e-9;   // relative distance of two eigenvalues
-constexpr double kSelectionTolerance = 1e-7;  // residual of a candidate row of Z
+// A candidate row of the orthonormal null-space basis Z is implied when its component outside
+// the rows already taken is below kSelectionTolerance of the largest row of Z. Relative to
+// the largest row, not absolute: row sizes shrink like sqrt(d / columns) as N grows. The
+// smallest such component bounds the conditioning of the fill (sigma_min of the taken rows).
+constexpr double kSelectionTolerance = 1e-7;
+// Figure 23's order is kept while the taken rows of Z stay well conditioned (sigma_min of the
+// square block above kMinFillSigma); else the fill is redone with threshold pivoting: an
+// element is taken only if its residual is at least kPivotThreshold of the largest residual
+// among the elements after it (weak ones are deferred, used only if the count is not met).
+// Random mass chains from N ~ 40 need it: their localised modes make the first elements of a
+// far-away mode nearly irrelevant, and the plain order leaves the Jacobian singular at the root.
+constexpr double kPivotThreshold = 0.1;
+constexpr double kMinFillSigma = 1e-8;
 constexpr double kArmijo = 1e-4;
 constexpr double kMinAlpha = 1.0 / 1024 / 1024;
 constexpr double kDivergedNorm = 1e12;
@@ -192,7 +205,9 @@ class Selection {
   // Assigns elements in fill order until the count matches, skipping each element whose row
   // of the null-space basis Z is spanned by the rows already taken: it is implied by the
   // equations and the earlier assignments, and assigning it would make the Jacobian singular.
-  void Fill(const Eigen::VectorXd& y, bool sparse, assign::Fill mode) {
+  // Z comes from the block structure of J (block_null_space.h), so a row-rank deficient J
+  // (dependent equations) yields a larger Z and the fill assigns enough elements in one pass.
+  void Fill(const Eigen::VectorXd& y, double tolerance, assign::Fill mode) {
     if (mode == assign::Fill::kLiteral) {
       const int count = sys_->columns() - sys_->equations();
       for (next_ = 0; next_ < order_.size() && static_cast<int>(r_->assigned.size()) < count; ++next_) {
@@ -201,42 +216,19 @@ class Selection {
       }
       return;
     }
-    const SparseMatrix j = sys_->Jacobian(y);
-    const Eigen::MatrixXd z = TrailingNullSpace(j, sparse);
-    const Eigen::Index d = z.cols();
-    Eigen::MatrixXd basis(d, d);
-    Eigen::Index taken = 0;
-    std::vector<int> chosen;
-    for (next_ = 0; next_ < order_.size() && taken < d; ++next_) {
-      const Candidate& c = order_[next_];
-      Eigen::VectorXd v = z.row(sys_->column(c.index)).transpose();
-      for (int pass = 0; pass < 2; ++pass) v -= basis.leftCols(taken) * (basis.leftCols(taken).transpose() * v);
-      if (v.norm() > kSelectionTolerance) {
-        basis.col(taken++) = v.normalized();
-        chosen.push_back(static_cast<int>(next_));
-        r_->assigned.push_back(c.element);
-      } else {
-        r_->implied.push_back(c.element);
-      }
-    }
-    for (int k : chosen) sys_->SetDirect(order_[static_cast<std::size_t>(k)].index, true);
+    Greedy(y, tolerance, &r_->assigned, &r_->implied);
   }
 
-  // Section III.3: while SPQR finds the Jacobian column-rank deficient, specify the next
-  // eigenvector elements (keeping each one that lowers the deficiency).
-  bool Augment(const Eigen::VectorXd& y, double rank_tolerance) {
+  // Section III.3: when the square system is still column-rank deficient (literal fill, or a
+  // deficiency only SPQR sees), the further elements come from one null-space basis of the
+  // reduced Jacobian, greedily in fill order, instead of one SPQR factorisation per candidate.
+  // The SPQR rank of the final Jacobian is what the report states.
+  bool Augment(const Eigen::VectorXd& y, double tolerance, double rank_tolerance) {
     RankInfo rank = SparseQrRank(sys_->Jacobian(y), rank_tolerance);
-    for (; rank.rank < sys_->columns() && next_ < order_.size(); ++next_) {
-      const Candidate& c = order_[next_];
-      const Eigen::Index deficiency = sys_->columns() - rank.rank;
-      sys_->SetDirect(c.index, true);
-      RankInfo trial = SparseQrRank(sys_->Jacobian(y), rank_tolerance);
-      if (sys_->columns() - trial.rank < deficiency) {
-        r_->augmented.push_back(c.element);
-        rank = trial;
-      } else {
-        sys_->SetDirect(c.index, false);
-      }
+    if (rank.rank < sys_->columns() && next_ < order_.size()) {
+      std::vector<EigenvectorElement> skipped;
+      Greedy(y, tolerance, &r_->augmented, &skipped);
+      rank = SparseQrRank(sys_->Jacobian(y), rank_tolerance);
     }
     r_->jacobian_rank = static_cast<int>(rank.rank);
     r_->jacobian_cols = sys_->columns();
@@ -245,6 +237,98 @@ class Selection {
   }
 
  private:
+  // Walks the candidates from next_ and takes each whose row of Z is independent (relative
+  // residual above kSelectionTolerance) of the rows taken, until Z's columns are used up.
+  void Greedy(const Eigen::VectorXd& y, double tolerance, std::vector<EigenvectorElement>* taken_list,
+              std::vector<EigenvectorElement>* implied_list) {
+    const BlockNullSpace ns = ComputeBlockNullSpace(*sys_, sys_->Jacobian(y), y, tolerance, true);
+    const Eigen::MatrixXd& z = ns.z;
+    const Eigen::Index d = z.cols();
+    if (d == 0 || next_ >= order_.size()) return;
+    const std::size_t first = next_;
+    std::vector<EigenvectorElement> taken_plain, implied_plain;
+    std::vector<int> chosen = Pass(z, first, 0.0, &taken_plain, &implied_plain);
+    if (static_cast<Eigen::Index>(chosen.size()) == d && SigmaMin(z, chosen) < kMinFillSigma) {
+      const std::size_t plain_next = next_;
+      next_ = first;
+      std::vector<EigenvectorElement> taken_piv, implied_piv;
+      std::vector<int> pivoted = Pass(z, first, kPivotThreshold, &taken_piv, &implied_piv);
+      if (static_cast<Eigen::Index>(pivoted.size()) == d && SigmaMin(z, pivoted) > SigmaMin(z, chosen)) {
+        chosen = std::move(pivoted);
+        taken_plain = std::move(taken_piv);
+        implied_plain = std::move(implied_piv);
+        r_->fill_pivoted = true;
+      } else {
+        next_ = plain_next;
+      }
+    }
+    taken_list->insert(taken_list->end(), taken_plain.begin(), taken_plain.end());
+    implied_list->insert(implied_list->end(), implied_plain.begin(), implied_plain.end());
+    for (int k : chosen) sys_->SetDirect(order_[static_cast<std::size_t>(k)].index, true);
+  }
+
+  double SigmaMin(const Eigen::MatrixXd& z, const std::vector<int>& chosen) const {
+    Eigen::MatrixXd zs(static_cast<Eigen::Index>(chosen.size()), z.cols());
+    for (std::size_t k = 0; k < chosen.size(); ++k)
+      zs.row(static_cast<Eigen::Index>(k)) = z.row(sys_->column(order_[static_cast<std::size_t>(chosen[k])].index));
+    const Eigen::VectorXd sv = Eigen::BDCSVD<Eigen::MatrixXd>(zs).singularValues();
+    return sv.size() == 0 ? 0.0 : sv(sv.size() - 1);
+  }
+
+  // One greedy pass from `first` (pivot = 0: Figure 23's order as is). Returns the positions in
+  // order_ taken; sets next_ past the last candidate visited.
+  std::vector<int> Pass(const Eigen::MatrixXd& z, std::size_t first, double pivot, std::vector<EigenvectorElement>* taken_list,
+                        std::vector<EigenvectorElement>* implied_list) {
+    const Eigen::Index d = z.cols();
+    const auto mc = static_cast<Eigen::Index>(order_.size() - first);
+    // Candidate rows of Z; their residual norms against the rows taken are downdated (the
+    // new direction q is orthogonal to the earlier ones, so z_i . q is the residual's share).
+    Eigen::MatrixXd zc(mc, d);
+    for (Eigen::Index i = 0; i < mc; ++i) zc.row(i) = z.row(sys_->column(order_[first + static_cast<std::size_t>(i)].index));
+    Eigen::VectorXd norm2 = zc.rowwise().squaredNorm();
+    const double largest = std::sqrt(norm2.maxCoeff());
+    Eigen::MatrixXd basis(d, d);
+    Eigen::Index taken = 0;
+    std::vector<int> chosen;
+    std::vector<char> state(static_cast<std::size_t>(mc), 0);  // 1 taken, 2 implied, 3 deferred
+    auto residual = [&](Eigen::Index i) {
+      Eigen::VectorXd v = zc.row(i).transpose();
+      for (int pass = 0; pass < 2; ++pass) v -= basis.leftCols(taken) * (basis.leftCols(taken).transpose() * v);
+      return v;
+    };
+    auto take = [&](Eigen::Index i, const Eigen::VectorXd& v) {
+      const Eigen::VectorXd q = v.normalized();
+      basis.col(taken++) = q;
+      if (pivot > 0 && i + 1 < mc) norm2.tail(mc - i - 1) -= (zc.bottomRows(mc - i - 1) * q).cwiseAbs2();
+      state[static_cast<std::size_t>(i)] = 1;
+      chosen.push_back(static_cast<int>(first + static_cast<std::size_t>(i)));
+    };
+    Eigen::Index i = 0;
+    for (; i < mc && taken < d; ++i) {
+      const Eigen::VectorXd v = residual(i);
+      const double ni = v.norm();
+      if (ni <= kSelectionTolerance * largest) {
+        state[static_cast<std::size_t>(i)] = 2;
+      } else if (pivot > 0 && ni < pivot * std::sqrt(std::max(ni * ni, norm2.tail(mc - i).maxCoeff()))) {
+        state[static_cast<std::size_t>(i)] = 3;  // independent but weak: a later element pins more
+      } else {
+        take(i, v);
+      }
+    }
+    next_ = first + static_cast<std::size_t>(i);
+    for (Eigen::Index k = 0; k < i && taken < d; ++k) {  // the weak ones, if the strong did not suffice
+      if (state[static_cast<std::size_t>(k)] != 3) continue;
+      const Eigen::VectorXd v = residual(k);
+      if (v.norm() > kSelectionTolerance * largest) take(k, v);
+    }
+    for (Eigen::Index k = 0; k < i; ++k) {
+      const EigenvectorElement& e = order_[first + static_cast<std::size_t>(k)].element;
+      if (state[static_cast<std::size_t>(k)] == 1) taken_list->push_back(e);
+      else implied_list->push_back(e);
+    }
+    return chosen;
+  }
+
   DualDomainSystem* sys_;
   const std::vector<Candidate>& order_;
   FactorizeReport* r_;
@@ -282,6 +366,15 @@ void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver
       r->message = "the Jacobian became singular at iteration " + std::to_string(it) + " (residual " + Num(res) + ")";
       return;
     }
+    if (MaxAbs(step.x) < o.step_tolerance && res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(*y).reshaped()))) {
+      // Already at a root: the full step is round-off, which a line search could not shrink
+      // ||h|| below, so it is taken without one.
+      sys.Step(y, step.x, 1.0);
+      r->iterations.push_back({it + 1, res, MaxAbs(step.x), 1.0});
+      r->status = SolveStatus::kConverged;
+      r->message = "parameter change " + Num(MaxAbs(step.x)) + " < " + Num(o.step_tolerance) + " after " + std::to_string(it + 1) + " iterations";
+      return;
+    }
     const double phi0 = h.squaredNorm();
     double alpha = 1.0;
     Eigen::VectorXd trial = *y;
@@ -298,6 +391,14 @@ void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver
     if (!ht.allFinite() || MaxAbs(trial) > kDivergedNorm) {
       r->status = SolveStatus::kDiverged;
       r->message = "the iterate became non-finite or exceeded " + Num(kDivergedNorm) + " at iteration " + std::to_string(it + 1);
+      return;
+    }
+    if (o.line_search && alpha <= kMinAlpha && ht.squaredNorm() > phi0 &&
+        res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(*y).reshaped()))) {
+      // At a root already: round-off in an ill-conditioned step, not a stall.
+      r->status = SolveStatus::kConverged;
+      r->message = "residual " + Num(res) + " at tolerance; no step reduced it further (round-off level), so the "
+                   "parameter-change criterion was not evaluated";
       return;
     }
     if (o.line_search && alpha <= kMinAlpha && ht.squaredNorm() > phi0) {
@@ -385,9 +486,9 @@ FactorizeReport Factorize(const DualDomainProblem& p, const FactorizeOptions& o,
                       (o.linear_solver == LinearSolver::kAuto && sys.columns() > o.dense_limit);
   const std::vector<Candidate> order = FillOrder(sys, targets);
   Selection sel(&sys, order, &r);
-  sel.Fill(y, sparse, o.fill);
+  sel.Fill(y, o.rank_tolerance, o.fill);
   if (ctx != nullptr) ctx->Progress(0.3, "rank check");
-  const bool full = sel.Augment(y, o.rank_tolerance);
+  const bool full = sel.Augment(y, o.rank_tolerance, o.rank_tolerance);
   r.direct = sys.direct_count();
   r.solved_unknowns = sys.columns();
   r.equations = sys.equations();

@@ -136,37 +136,6 @@ RankInfo SparseQrRank(const SparseMatrix& a, double relative) {
   return out;
 }
 
-Eigen::MatrixXd TrailingNullSpace(const SparseMatrix& j, bool sparse) {
-  const Eigen::Index m = j.cols(), n = j.rows(), d = m - n;
-  if (d <= 0) return Eigen::MatrixXd(m, 0);
-  Eigen::MatrixXd pick = Eigen::MatrixXd::Zero(m, d);
-  pick.bottomRows(d).setIdentity();
-  if (!sparse) {
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr{Eigen::MatrixXd(j.transpose())};
-    return qr.householderQ() * pick;
-  }
-  Cholmod ch;
-  SparseMatrix jt = j.transpose();
-  cholmod_sparse* a = ch.Sparse(jt);
-  cholmod_sparse *r = nullptr, *h = nullptr;
-  SuiteSparse_long *e = nullptr, *hpinv = nullptr;
-  cholmod_dense* htau = nullptr;
-  // tol = -1: no rank detection, so that Q's first n columns hold range(j^T) exactly.
-  SuiteSparseQR<double>(SPQR_ORDERING_DEFAULT, -1, static_cast<SuiteSparse_long>(m), a, &r, &e, &h, &hpinv, &htau, ch.cc());
-  cholmod_dense* x = ch.Dense(pick);
-  cholmod_dense* z = SuiteSparseQR_qmult<double>(SPQR_QX, h, htau, hpinv, x, ch.cc());
-  Eigen::MatrixXd out = z != nullptr ? Cholmod::ToEigen(z) : Eigen::MatrixXd(m, 0);
-  cholmod_l_free_dense(&z, ch.cc());
-  cholmod_l_free_dense(&x, ch.cc());
-  cholmod_l_free_dense(&htau, ch.cc());
-  cholmod_l_free_sparse(&h, ch.cc());
-  cholmod_l_free_sparse(&r, ch.cc());
-  if (e != nullptr) cholmod_l_free(static_cast<size_t>(n), sizeof(SuiteSparse_long), e, ch.cc());
-  if (hpinv != nullptr) cholmod_l_free(static_cast<size_t>(m), sizeof(SuiteSparse_long), hpinv, ch.cc());
-  cholmod_l_free_sparse(&a, ch.cc());
-  return out;
-}
-
 LinearSolve SolveLinear(const SparseMatrix& j, const Eigen::VectorXd& b, LinearSolver method, double rank_tolerance) {
   const bool square = j.rows() == j.cols();
   switch (method) {

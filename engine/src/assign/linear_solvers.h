@@ -20,11 +20,6 @@ struct RankInfo {
 // Numerical rank of a (m x n) by SPQR with tol = relative * largest column 2-norm.
 RankInfo SparseQrRank(const SparseMatrix& a, double relative);
 
-// For j (rows x cols, rows <= cols): an orthonormal cols x (cols - rows) basis Z of vectors
-// orthogonal to the range of j^T, i.e. the trailing columns of Q in j^T = Q R. Z spans
-// null(j) when j has full row rank (and lies inside it otherwise).
-Eigen::MatrixXd TrailingNullSpace(const SparseMatrix& j, bool sparse);
-
 // Least-squares solution of j x = b (j square or tall, full column rank expected).
 // rank_tolerance <= 0 takes each solver's default (round-off level) threshold.
 struct LinearSolve {

@@ -100,6 +100,7 @@ struct FactorizeReport {
   std::vector<EigenvectorElement> assigned;     // Figure 23 fill, in order
   std::vector<EigenvectorElement> implied;      // skipped: fixed by the equations + earlier ones
   std::vector<EigenvectorElement> augmented;    // added after the SPQR rank check
+  bool fill_pivoted = false;  // Figure 23's order left the fill ill-conditioned; threshold pivoting used
   int jacobian_rank = 0, jacobian_cols = 0;
   double rank_tolerance_used = 0;
   std::string linear_solver_given, linear_solver_used;
