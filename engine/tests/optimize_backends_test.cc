@@ -29,6 +29,47 @@ Json ConstrainedSpec() {
       "phi": -2, "bounds": {"groups": {"entry": [-10, 10]}}})");
 }
 
+// min 1 + 1e-3 (x - 0.3)^2 on [0, 1]: from x = 0.9 f can fall by 3.6e-4 of f at most.
+class FlatBowl : public Nlp {
+ public:
+  FlatBowl() : lower_(Eigen::VectorXd::Zero(1)), upper_(Eigen::VectorXd::Ones(1)), scale_(Eigen::VectorXd::Ones(1)) {}
+  int variables() const override { return 1; }
+  int constraints() const override { return 0; }
+  const Eigen::VectorXd& lower() const override { return lower_; }
+  const Eigen::VectorXd& upper() const override { return upper_; }
+  const Eigen::VectorXd& constraint_lower() const override { return none_; }
+  const Eigen::VectorXd& constraint_upper() const override { return none_; }
+  const Eigen::VectorXd& scale() const override { return scale_; }
+  bool smooth() const override { return true; }
+  bool Evaluate(const Eigen::VectorXd& x, bool, NlpPoint* out) const override {
+    out->f = 1 + 1e-3 * (x(0) - 0.3) * (x(0) - 0.3);
+    out->c.resize(0);
+    return true;
+  }
+
+ private:
+  Eigen::VectorXd lower_, upper_, scale_, none_;
+};
+
+TEST(PatternSearch, StopsAsStalledWhenTheIncumbentNoLongerImproves) {
+  auto backend = MakeBackend(BackendKind::kPatternSearch);
+  const FlatBowl nlp;
+  SolverOptions o;
+  o.polish_iterations = 0;
+  o.pattern.stall_iterations = 5;
+  o.pattern.stall_tolerance = 1e-2;
+  SolverResult stalled, off;
+  backend->Solve(nlp, Eigen::VectorXd::Constant(1, 0.9), o, JobContext(), &stalled);
+  EXPECT_EQ(stalled.status, SolveStatus::kConverged);
+  EXPECT_EQ(stalled.raw_status, "stalled");
+  EXPECT_EQ(stalled.iterations, 5);  // the first 5 polls together lower f by < 1e-2 f
+  o.pattern.stall_iterations = 0;  // MATLAB's rules only: runs down to the mesh tolerance
+  backend->Solve(nlp, Eigen::VectorXd::Constant(1, 0.9), o, JobContext(), &off);
+  EXPECT_EQ(off.raw_status, "mesh_tolerance");
+  EXPECT_GT(off.iterations, stalled.iterations);
+  EXPECT_NEAR(off.x(0), 0.3, 1e-4);
+}
+
 class KnownOptimum : public ::testing::TestWithParam<BackendKind> {};
 
 TEST_P(KnownOptimum, ReachesTheExactDesignFromMostStarts) {

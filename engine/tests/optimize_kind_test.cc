@@ -72,6 +72,18 @@ TEST(OptimizeKind, RejectsUnknownFields) {
   ExpectError(s, "invalid_spec", "/spec/backend/pol");
 }
 
+TEST(OptimizeKind, ReadsThePatternSearchStallRule) {
+  const optimize::OptimizeSpec on = optimize::testing::Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")"));
+  EXPECT_EQ(on.solver.pattern.stall_iterations, 50);
+  EXPECT_EQ(on.solver.pattern.stall_tolerance, 1e-4);
+  const optimize::OptimizeSpec off = optimize::testing::Read(PendulumSpec(
+      "[1,2]", "tight", "strict", R"({"name": "pattern_search", "stall_iterations": 0, "stall_tolerance": 1e-6})"));
+  EXPECT_EQ(off.solver.pattern.stall_iterations, 0);
+  EXPECT_EQ(off.solver.pattern.stall_tolerance, 1e-6);
+  Json bad = PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "stall_tolerance": -1})");
+  ExpectError(bad, "invalid_spec", "/spec/backend");
+}
+
 TEST(OptimizeKind, RunsAStudyAndReportsEveryTrial) {
   Json s = PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "max_evaluations": 3000})");
   const Json r = RunOptimize(s);

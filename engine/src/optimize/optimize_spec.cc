@@ -205,7 +205,7 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
     s->backend = BackendKind::kPatternSearch;
     if (is_object) {
       b->OnlyKeys({"name", "poll", "barrier", "initial_mesh", "expansion", "contraction", "mesh_tolerance",
-                   "max_evaluations", "max_iterations", "opportunistic"});
+                   "max_evaluations", "max_iterations", "opportunistic", "stall_iterations", "stall_tolerance"});
       const std::string poll = b->String("poll", "gps_2n");
       if (poll == "gps_2n") o.pattern.poll = PatternSearchOptions::Poll::kGps2N;
       else if (poll == "mads_orthogonal") o.pattern.poll = PatternSearchOptions::Poll::kMadsOrthogonal;
@@ -221,6 +221,9 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
       o.pattern.max_evaluations = static_cast<int>(b->IntegerIn("max_evaluations", 0, 100000000, 0));
       o.pattern.max_iterations = static_cast<int>(b->IntegerIn("max_iterations", 0, 100000000, 0));
       o.pattern.opportunistic = b->Bool("opportunistic", true);
+      o.pattern.stall_iterations =
+          static_cast<int>(b->IntegerIn("stall_iterations", 0, 100000000, o.pattern.stall_iterations));
+      o.pattern.stall_tolerance = b->Number("stall_tolerance", o.pattern.stall_tolerance);
     }
   } else if (name == "cobyla") {
     s->backend = BackendKind::kCobyla;

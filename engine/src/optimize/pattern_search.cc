@@ -5,6 +5,7 @@
 // or the progressive barrier of Audet & Dennis (2009), with violation h = sum of squares.
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "optimize/backends.h"
 
@@ -97,8 +98,30 @@ class PatternSearch : public Backend {
     int last_success = -1;
     SolveStatus status = SolveStatus::kNotSet;
     Eigen::MatrixXd dirs = PollDirections(n, o.poll, &rng);
+    // Incumbent values after each poll, for the stall rule.
+    struct Progress {
+      double feasible_f, infeasible_h, infeasible_f;
+    };
+    std::vector<Progress> history;
+    auto progress = [&] {
+      return Progress{feasible.ok ? feasible.f : kInf, infeasible.ok ? infeasible.h : kInf, infeasible.ok ? infeasible.f : kInf};
+    };
+    auto fell = [&](double before, double now) {
+      if (!(now < before)) return false;
+      if (!std::isfinite(before)) return true;
+      return before - now > o.stall_tolerance * std::abs(before);
+    };
+    auto stalled = [&] {
+      const int k = o.stall_iterations;
+      if (k <= 0 || static_cast<int>(history.size()) <= k) return false;
+      const Progress& a = history[history.size() - 1 - static_cast<std::size_t>(k)];
+      const Progress b = progress();
+      return !fell(a.feasible_f, b.feasible_f) && !fell(a.infeasible_h, b.infeasible_h) && !fell(a.infeasible_f, b.infeasible_f);
+    };
+    history.push_back(progress());
     while (true) {
       if (mesh < o.mesh_tolerance) { status = SolveStatus::kConverged; result->raw_status = "mesh_tolerance"; break; }
+      if (stalled()) { status = SolveStatus::kConverged; result->raw_status = "stalled"; break; }
       if (watch.ShouldStop()) { status = watch.StopStatus(); result->raw_status = "stopped"; break; }
       if (s.Exhausted()) { status = SolveStatus::kIterationLimit; result->raw_status = "max_evaluations"; break; }
       if (iter >= max_iter) { status = SolveStatus::kIterationLimit; result->raw_status = "max_iterations"; break; }
@@ -145,6 +168,7 @@ class PatternSearch : public Backend {
         }
       }
       if (progressive && infeasible.ok) h_max = std::min(h_max, infeasible.h);
+      history.push_back(progress());
       if (success) {
         ++details.successful_polls;
         mesh = std::min(mesh * o.expansion, 1.0);

@@ -59,6 +59,11 @@ struct PatternSearchOptions {
   int max_evaluations = 0;      // 0: 2000 * n (MATLAB)
   int max_iterations = 0;       // 0: 100 * n (MATLAB)
   bool opportunistic = true;    // MATLAB UseCompletePoll = false
+  // Ours (MATLAB has none): stop ("stalled"; converged when feasible) once no incumbent (the
+  // feasible one's f, the infeasible one's h and f) fell by more than stall_tolerance times
+  // its value over the last stall_iterations polls (0: off, MATLAB's budgets only).
+  int stall_iterations = 50;
+  double stall_tolerance = 1e-4;
   std::uint64_t seed = 1;       // MADS directions
 };
 
