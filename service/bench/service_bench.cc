@@ -7,7 +7,8 @@
 //   3. with --plant ID: the plant's PlantState stream as a subscriber receives it: the error of
 //      every inter-arrival period against the nominal 1 / rate (p50 / p99 / max), lost samples.
 // Usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W]
-//                      [--plant ID --rate HZ --plant-seconds S]          (needs a server)
+//                      [--plant ID --rate HZ --plant-seconds S] [--client-filter on|off]
+//        service_bench watch PLANT_ID [RATE_HZ [SECONDS]]                (the plant stream only)
 //        service_bench echo                                              (the baseline peer)
 // service/bench/run.sh starts a private server and plant and runs it.
 #include <algorithm>
@@ -162,12 +163,22 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
 
 std::atomic<bool> g_stop{false};
 
+// Fast DDS 2.9.1 participant deletion has hung (minutes, seen several times) in this
+// program's processes after tens of thousands of pairs; the benchmark processes therefore
+// never delete their participants and leave with _exit (run.sh runs `fastdds shm clean`).
+[[noreturn]] void Leave(int rc) {
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+  _exit(rc);
+}
+
 int Echo() {
   std::signal(SIGTERM, [](int) { g_stop = true; });
-  Pair p;
-  p.Open(true);
+  auto* p = new Pair;  // never deleted: see Leave
+  p->Open(true);
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  return 0;
+  Leave(0);
 }
 
 // Runs `start(i)` then waits for it, `count` times (latency), then keeps `inflight`
@@ -314,9 +325,17 @@ nlohmann::json MeasurePlant(const std::string& plant_id, double rate, double sec
 int main(int argc, char** argv) {
   std::vector<std::string> a(argv + 1, argv + argc);
   if (!a.empty() && a[0] == "echo") return Echo();
+  if (a.size() >= 2 && a[0] == "watch") {
+    // Only the plant stream: service_bench watch ID [RATE_HZ [SECONDS]].
+    const double rate = a.size() > 2 ? std::stod(a[2]) : 1000, secs = a.size() > 3 ? std::stod(a[3]) : 10;
+    const nlohmann::json j = {{"plant_state", MeasurePlant(a[1], rate, secs)}};
+    std::cout << j.dump(2) << "\n";
+    Leave(j["plant_state"]["received"].get<std::size_t>() > 0 ? 0 : 1);
+  }
   std::string server, plant;
   std::size_t count = 2000, inflight = 16;
   double seconds = 5, plant_rate = 1000, plant_seconds = 10;
+  bool client_filter = true;  // the SDK's client_id content filter on statuses and results
   for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
     if (a[i] == "--server") server = a[i + 1];
     else if (a[i] == "--count") count = std::stoul(a[i + 1]);
@@ -325,6 +344,7 @@ int main(int argc, char** argv) {
     else if (a[i] == "--plant") plant = a[i + 1];
     else if (a[i] == "--rate") plant_rate = std::stod(a[i + 1]);
     else if (a[i] == "--plant-seconds") plant_seconds = std::stod(a[i + 1]);
+    else if (a[i] == "--client-filter") client_filter = a[i + 1] != "off";
     else {
       std::cerr << "usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W] "
                    "[--plant ID --rate HZ --plant-seconds S] | echo\n";
@@ -347,14 +367,14 @@ int main(int argc, char** argv) {
   Stats bare;
   std::uint64_t bare_unregister_failures = 0;
   {
-    Pair p;
+    Pair& p = *new Pair;  // never deleted: see Leave
     p.Open(false);
     {
       std::unique_lock<std::mutex> lock(p.mu);
       if (!p.cv.wait_for(lock, std::chrono::seconds(10), [&] { return p.matched > 0; })) {
         std::cerr << "service_bench: the echo peer never matched\n";
         kill(child, SIGTERM);
-        return 1;
+        Leave(1);
       }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let both directions match
@@ -374,22 +394,30 @@ int main(int argc, char** argv) {
       return static_cast<std::size_t>(p.received.load());
     };
     bare = Measure(count, seconds, inflight, start, wait_done, &p.rtt_us);
+    // The echo peer goes first, so that the pair's participant is deleted with nobody
+    // writing to it (a participant deleted mid-stream has hung here once).
+    kill(child, SIGTERM);
+    for (int i = 0; i < 100 && waitpid(child, nullptr, WNOHANG) == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    kill(child, SIGKILL);
+    waitpid(child, nullptr, 0);
+    p.reader->set_listener(nullptr);
     bare_unregister_failures = p.unregister_failures;
     std::cerr << "bare: unregister_instance p50 " << Percentile(p.unregister_us, 0.5) << " us, p99 "
               << Percentile(p.unregister_us, 0.99) << " us over " << p.unregister_us.size() << " calls\n";
   }
-  kill(child, SIGTERM);
-  waitpid(child, nullptr, 0);
   std::cerr << "bare Fast DDS: p50 " << bare.p50_us << " us, p99 " << bare.p99_us << " us, " << bare.rate
             << " pairs/s" << (bare.stalled.empty() ? "" : " STALLED " + bare.stalled) << "\n";
 
   // 2. The same through modeshaperd.
   modeshaper::sdk::ClientOptions copts;
   copts.client_id = "service-bench";
-  modeshaper::sdk::Client client(copts);
+  copts.only_own_jobs = client_filter;
+  modeshaper::sdk::Client& client = *new modeshaper::sdk::Client(copts);  // never deleted: see Leave
   if (!client.WaitForServers(1, std::chrono::seconds(10))) {
     std::cerr << "service_bench: no modeshaperd on the domain\n";
-    return 1;
+    Leave(1);
   }
   std::vector<double> rtt, engine_s, server_s;
   std::deque<std::pair<modeshaper::sdk::Job, Clock::time_point>> outstanding;
@@ -422,7 +450,7 @@ int main(int argc, char** argv) {
             << (svc.stalled.empty() ? "" : " STALLED " + svc.stalled) << "\n";
 
   nlohmann::json out = {
-      {"count", count}, {"inflight", inflight}, {"seconds", seconds},
+      {"count", count}, {"inflight", inflight}, {"seconds", seconds}, {"client_filter", client_filter},
       {"bare_fastdds", StatsJson(bare, "pairs_per_s")},
       {"service_small_job", StatsJson(svc, "jobs_per_s")},
       {"ratio_service_over_bare", {{"p50", svc.p50_us / bare.p50_us}, {"p99", svc.p99_us / bare.p99_us},
@@ -441,5 +469,5 @@ int main(int argc, char** argv) {
   }
   std::cout << out.dump(2) << "\n";
   const bool stalled = !bare.stalled.empty() || !svc.stalled.empty();
-  return failures > 0 || stalled ? 1 : 0;
+  Leave(failures > 0 || stalled ? 1 : 0);
 }
