@@ -2,8 +2,11 @@
 // SciPy SLSQP baseline of the same strict problem timed in the same run; the ratio is printed
 // as a counter (baseline seconds per trial / ours). MODESHAPER_OPTIMIZE_BENCH_TRIALS sets the
 // trials per configuration of the study (default 100, the thesis' count).
+// BM_StudyRow/* runs one row with its quality figures as counters and the process CPU time;
+// MODESHAPER_OPTIMIZE_BENCH_STALL="K,tol" overrides the pattern search stall rule there.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -81,7 +84,51 @@ void BM_Study2x2x2(benchmark::State& state) {
   state.counters["trials"] = 8.0 * trials;
   state.counters["slsqp_s_for_same_count"] = BaselineSecondsPerTrial() * 8.0 * trials;
 }
-BENCHMARK(BM_Study2x2x2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Study2x2x2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime()->MeasureProcessCPUTime();
+
+// One row of the study (MODESHAPER_OPTIMIZE_BENCH_TRIALS trials, 2 threads), with the quality
+// figures of docs/experiments/chapter6_monte_carlo.md as counters; CPU time is the process'.
+void BM_StudyRow(benchmark::State& state, const std::string& formulation, const std::string& backend,
+                 const std::string& preset) {
+  const char* env = std::getenv("MODESHAPER_OPTIMIZE_BENCH_TRIALS");
+  const int trials = env ? std::atoi(env) : 100;
+  OptimizeSpec s = Read(Spec(preset, formulation, backend));
+  // MODESHAPER_OPTIMIZE_BENCH_STALL="K,tol" overrides the pattern search's stall rule.
+  if (const char* stall = std::getenv("MODESHAPER_OPTIMIZE_BENCH_STALL")) {
+    std::sscanf(stall, "%d,%lf", &s.solver.pattern.stall_iterations, &s.solver.pattern.stall_tolerance);
+  }
+  StudyOptions st;
+  st.random_trials = trials;
+  st.threads = 2;
+  auto b = MakeBackend(s.backend);
+  StudySummary sum;
+  int not_converged = 0;
+  for (auto _ : state) {
+    const StudyResult r = MonteCarlo(s.problem, *b, s.solver, st, JobContext());
+    sum = r.summary;
+    for (const auto& t : r.trials)
+      if (t.solve.status == SolveStatus::kIterationLimit || t.solve.status == SolveStatus::kInfeasible) ++not_converged;
+  }
+  state.counters["j_median"] = sum.j_median;
+  state.counters["j_q1"] = sum.j_q1;
+  state.counters["j_q3"] = sum.j_q3;
+  state.counters["j_best"] = sum.j_min;
+  state.counters["phi_met"] = sum.phi_met_fraction;
+  state.counters["within_1pct"] = sum.within_best_fraction;
+  state.counters["not_converged"] = not_converged;
+  state.counters["evals_per_trial"] = static_cast<double>(sum.evaluations) / std::max(1, sum.trials);
+}
+#define MODESHAPER_STUDY_ROW(f, b, p)                                                                   \
+  BENCHMARK_CAPTURE(BM_StudyRow, f##_##b##_##p, std::string(#f), std::string(#b), std::string(#p)) \
+      ->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime()->MeasureProcessCPUTime()
+MODESHAPER_STUDY_ROW(strict, ipopt, tight);
+MODESHAPER_STUDY_ROW(strict, ipopt, loose);
+MODESHAPER_STUDY_ROW(relaxed, ipopt, tight);
+MODESHAPER_STUDY_ROW(relaxed, ipopt, loose);
+MODESHAPER_STUDY_ROW(strict, pattern_search, tight);
+MODESHAPER_STUDY_ROW(strict, pattern_search, loose);
+MODESHAPER_STUDY_ROW(relaxed, pattern_search, tight);
+MODESHAPER_STUDY_ROW(relaxed, pattern_search, loose);
 
 }  // namespace
 }  // namespace modeshaper::optimize
