@@ -35,7 +35,9 @@ def fronts_figure(ctx, fronts):
     ax.legend(loc="upper right", ncol=2)
     return style.save(fig, ctx.outdir, "pareto_fronts", "J1-J2 fronts per actuator set (Figs. 37-38)",
                       "Each point is the best design found with J2 bounded by φ; lines join the non-dominated "
-                      "points. More actuators move the front down and to the left.")
+                      "points; open circles are dominated points, crosses missed φ. A larger actuator set "
+                      "contains the smaller one's designs, so its front can only lie on or below it (the "
+                      "result's nesting field records whether that held).")
 
 
 def render(ctx):
