@@ -122,5 +122,48 @@ TEST(DualDomain, PivotsTheFillWhenFigure23OrderLeavesItIllConditioned) {
   EXPECT_FALSE(Factorize(small.problem, FactorizeOptions{}).fill_pivoted);
 }
 
+TEST(DualDomain, LevenbergMarquardtConvergesFromTheNominalStartWhereTheLineSearchStalls) {
+  // From the nominal design at N = 50 the Armijo-backtracked Newton step stalls at a local
+  // minimum of |h| (residual ~6e-3); Levenberg-Marquardt takes over and reaches the root.
+  KnownMassChain c = RandomMassChain(50, 17);
+  FactorizeOptions plain;
+  plain.levenberg_marquardt = false;
+  const FactorizeReport stalled = Factorize(c.problem, plain);
+  EXPECT_EQ(stalled.status, SolveStatus::kDiverged) << stalled.message;
+  EXPECT_EQ(stalled.lm_steps, 0);
+
+  const FactorizeReport r = Factorize(c.problem, FactorizeOptions{});
+  ASSERT_EQ(r.status, SolveStatus::kConverged) << r.message;
+  EXPECT_GT(r.lm_steps, 0);
+  EXPECT_GE(r.switches_to_lm, 1);
+  EXPECT_EQ(r.newton_steps + r.lm_steps, static_cast<int>(r.iterations.size()));
+  int lm_marked = 0;
+  for (const auto& it : r.iterations) lm_marked += it.levenberg_marquardt ? 1 : 0;
+  EXPECT_EQ(lm_marked, r.lm_steps);
+  EXPECT_LT(r.residual, 1e-9);
+  // Independent check: Eigen's eigen-decomposition of the returned A~.
+  EXPECT_LT(r.eigenvalue_error, 1e-9);
+  EXPECT_LT(r.assigned_element_error, 1e-8);
+  EXPECT_GT(r.target_match.minCoeff(), 0.9999);
+  // The root reached from this start is not A~(p_true) (max entry difference ~7e-3; the
+  // unassigned elements differ, every specified quantity holds), so besides the eigen-
+  // decomposition the check is that A~ lies in the structure.
+  const AffineStructure& st = c.problem.structure;
+  Eigen::VectorXd a_free(static_cast<Eigen::Index>(st.free.size()));
+  std::vector<char> is_free(static_cast<std::size_t>(50 * 50), 0);
+  for (std::size_t f = 0; f < st.free.size(); ++f) {
+    a_free(static_cast<Eigen::Index>(f)) = r.a(st.free[f] / 50, st.free[f] % 50);
+    is_free[static_cast<std::size_t>(st.free[f])] = 1;
+  }
+  for (int e = 0; e < 50 * 50; ++e) {
+    if (!is_free[static_cast<std::size_t>(e)]) {
+      EXPECT_EQ(r.a(e / 50, e % 50), st.values(e / 50, e % 50)) << e;
+    }
+  }
+  if (st.equality.rows() > 0) {
+    EXPECT_LT((st.equality * a_free - st.rhs).cwiseAbs().maxCoeff(), 1e-9);
+  }
+}
+
 }  // namespace
 }  // namespace modeshaper::assign

@@ -2,6 +2,7 @@
 // eliminate direct assignments (Figure 23's fill of eigenvector elements), check the rank and
 // augment, then Newton's method (eq. 84-85) with a backtracking line search.
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -35,6 +36,14 @@ constexpr double kArmijo = 1e-4;
 constexpr double kMinAlpha = 1.0 / 1024 / 1024;
 constexpr double kDivergedNorm = 1e12;
 constexpr double kMaxConditionForStart = 1e12;
+// Levenberg-Marquardt (the globalisation where Newton's step is missing or the line search
+// stalls): mu relative to More's scaling D = column norms of J, so kLmInitialMu is scale-free.
+constexpr double kLmInitialMu = 1e-3;
+constexpr double kLmMaxMu = 1e16;         // above: LM cannot lower |h| (a local minimum)
+constexpr double kLmBackToNewtonMu = 1e-6;
+constexpr int kLmMaxSwitches = 4;          // Newton -> LM hand-overs before LM stays
+constexpr double kLmShortStep = 1.0 / 64;  // accepted Newton step lengths below this hand over to LM
+constexpr double kLmScaleFloor = 1e-12;   // D entries below this share of the largest are raised
 
 std::string Num(double v) {
   std::ostringstream s;
@@ -337,10 +346,48 @@ class Selection {
 
 double MaxAbs(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff(); }
 
+// Levenberg-Marquardt step with More's scaling: min ||J d + h||^2 + mu ||D d||^2, solved as the
+// least-squares problem [J; sqrt(mu) D] d = [-h; 0] by SPQR. The stacked matrix has full column
+// rank for mu > 0, so the step exists where J is singular or rank deficient.
+LinearSolve LevenbergMarquardtStep(const SparseMatrix& j, const Eigen::VectorXd& h, const Eigen::VectorXd& d, double mu) {
+  const Eigen::Index m = j.rows(), n = j.cols();
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(static_cast<std::size_t>(j.nonZeros() + n));
+  for (int k = 0; k < j.outerSize(); ++k)
+    for (SparseMatrix::InnerIterator it(j, k); it; ++it) t.emplace_back(static_cast<int>(it.row()), static_cast<int>(it.col()), it.value());
+  const double s = std::sqrt(mu);
+  for (Eigen::Index c = 0; c < n; ++c) t.emplace_back(static_cast<int>(m + c), static_cast<int>(c), s * d(c));
+  SparseMatrix aug(m + n, n);
+  aug.setFromTriplets(t.begin(), t.end());
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m + n);
+  rhs.head(m) = -h;
+  return SolveLinear(aug, rhs, LinearSolver::kSparseQr, 0.0);
+}
+
+// eq. 84-85: Newton steps with Armijo backtracking; where the Newton step does not exist (J
+// singular to round-off) or the line search stalls, Levenberg-Marquardt steps (gain-ratio
+// update of mu, Nielsen's rule) take over, and Newton is tried again once mu is small (the LM
+// step is then the Newton step).
 void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver method, const JobContext* ctx,
             Eigen::VectorXd* y, FactorizeReport* r) {
   Eigen::VectorXd h = sys.Residual(*y);
   bool used_set = false;
+  bool lm = false;
+  double mu = kLmInitialMu, nu = 2;
+  Eigen::VectorXd scale_d;  // More's D: running maximum of J's column norms
+  auto at_tolerance = [&](const Eigen::VectorXd& yy, double res) {
+    return res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(yy).reshaped()));
+  };
+  auto done = [&](double moved, int it, const char* how) {
+    if (moved < o.step_tolerance && at_tolerance(*y, MaxAbs(h))) {
+      r->status = SolveStatus::kConverged;
+      r->message = "parameter change " + Num(moved) + " < " + Num(o.step_tolerance) + " after " + std::to_string(it + 1) +
+                   " iterations (" + std::to_string(r->newton_steps) + " Newton, " + std::to_string(r->lm_steps) +
+                   " Levenberg-Marquardt steps; last " + how + ")";
+      return true;
+    }
+    return false;
+  };
   for (int it = 0; it < o.max_iterations; ++it) {
     if (ctx != nullptr && ctx->ShouldStop()) {
       r->status = ctx->Cancelled() ? SolveStatus::kCancelled : SolveStatus::kTimedOut;
@@ -348,75 +395,145 @@ void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver
       return;
     }
     const double res = MaxAbs(h);
-    // The rank was checked (with rank_tolerance) before the iteration; here only a matrix
-    // singular to round-off stops it.
-    const LinearSolve step = SolveLinear(sys.Jacobian(*y), -h, method, 0.0);
-    if (!used_set || step.used != LinearSolver::kSparseLu) r->linear_solver_used = ToString(step.used);
-    used_set = true;
-    if (!step.ok && res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(*y).reshaped()))) {
-      // At a root whose eigenvector phases are not all pinned by assigned elements the
-      // solutions form a continuum (x_k -> e^{j theta} x_k): A~ is determined, the step is not.
-      r->status = SolveStatus::kConverged;
-      r->message = "residual " + Num(res) + " at tolerance; the Jacobian is singular at the root (an eigenvector phase "
-                   "left free), so the parameter-change criterion was not evaluated";
-      return;
-    }
-    if (!step.ok) {
-      r->status = SolveStatus::kSingular;
-      r->message = "the Jacobian became singular at iteration " + std::to_string(it) + " (residual " + Num(res) + ")";
-      return;
-    }
-    if (MaxAbs(step.x) < o.step_tolerance && res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(*y).reshaped()))) {
-      // Already at a root: the full step is round-off, which a line search could not shrink
-      // ||h|| below, so it is taken without one.
-      sys.Step(y, step.x, 1.0);
-      r->iterations.push_back({it + 1, res, MaxAbs(step.x), 1.0});
-      r->status = SolveStatus::kConverged;
-      r->message = "parameter change " + Num(MaxAbs(step.x)) + " < " + Num(o.step_tolerance) + " after " + std::to_string(it + 1) + " iterations";
-      return;
-    }
+    const SparseMatrix j = sys.Jacobian(*y);
     const double phi0 = h.squaredNorm();
-    double alpha = 1.0;
-    Eigen::VectorXd trial = *y;
-    sys.Step(&trial, step.x, alpha);
-    Eigen::VectorXd ht = sys.Residual(trial);
-    while (o.line_search && !(ht.allFinite() && ht.squaredNorm() <= (1 - 2 * kArmijo * alpha) * phi0) && alpha > kMinAlpha) {
-      alpha /= 2;
-      trial = *y;
-      sys.Step(&trial, step.x, alpha);
-      ht = sys.Residual(trial);
+    if (!lm) {
+      // The rank was checked (with rank_tolerance) before the iteration; here only a matrix
+      // singular to round-off stops the Newton step.
+      const LinearSolve step = SolveLinear(j, -h, method, 0.0);
+      if (!used_set || step.used != LinearSolver::kSparseLu) r->linear_solver_used = ToString(step.used);
+      used_set = true;
+      if (!step.ok && at_tolerance(*y, res)) {
+        // At a root whose eigenvector phases are not all pinned by assigned elements the
+        // solutions form a continuum (x_k -> e^{j theta} x_k): A~ is determined, the step is not.
+        r->status = SolveStatus::kConverged;
+        r->message = "residual " + Num(res) + " at tolerance; the Jacobian is singular at the root (an eigenvector phase "
+                     "left free), so the parameter-change criterion was not evaluated";
+        return;
+      }
+      if (!step.ok && !o.levenberg_marquardt) {
+        r->status = SolveStatus::kSingular;
+        r->message = "the Jacobian became singular at iteration " + std::to_string(it) + " (residual " + Num(res) + ")";
+        return;
+      }
+      if (step.ok) {
+        if (MaxAbs(step.x) < o.step_tolerance && at_tolerance(*y, res)) {
+          // Already at a root: the full step is round-off, which a line search could not shrink
+          // ||h|| below, so it is taken without one.
+          sys.Step(y, step.x, 1.0);
+          r->iterations.push_back({it + 1, res, MaxAbs(step.x), 1.0, false, 0.0});
+          ++r->newton_steps;
+          r->status = SolveStatus::kConverged;
+          r->message = "parameter change " + Num(MaxAbs(step.x)) + " < " + Num(o.step_tolerance) + " after " +
+                       std::to_string(it + 1) + " iterations (" + std::to_string(r->newton_steps) + " Newton, " +
+                       std::to_string(r->lm_steps) + " Levenberg-Marquardt steps)";
+          return;
+        }
+        double alpha = 1.0;
+        Eigen::VectorXd trial = *y;
+        sys.Step(&trial, step.x, alpha);
+        Eigen::VectorXd ht = sys.Residual(trial);
+        auto sufficient = [&] { return ht.allFinite() && ht.squaredNorm() <= (1 - 2 * kArmijo * alpha) * phi0; };
+        while (o.line_search && !sufficient() && alpha > kMinAlpha) {
+          alpha /= 2;
+          trial = *y;
+          sys.Step(&trial, step.x, alpha);
+          ht = sys.Residual(trial);
+        }
+        const bool stalled = o.line_search && !sufficient() && ht.allFinite() && ht.squaredNorm() > phi0;
+        const bool blown = !ht.allFinite() || MaxAbs(trial) > kDivergedNorm;
+        if (!stalled && !blown) {
+          const double moved = alpha * MaxAbs(step.x);
+          r->iterations.push_back({it + 1, res, moved, alpha, false, 0.0});
+          ++r->newton_steps;
+          *y = trial;
+          h = ht;
+          if (done(moved, it, "Newton")) return;
+          // A step cut this short means the Newton direction is poor here (near-singular J
+          // far from the root); Levenberg-Marquardt continues.
+          if (o.levenberg_marquardt && alpha < kLmShortStep && r->switches_to_lm < kLmMaxSwitches) {
+            lm = true;
+            ++r->switches_to_lm;
+            nu = 2;
+          }
+          continue;
+        }
+        if (stalled && at_tolerance(*y, res)) {
+          // At a root already: round-off in an ill-conditioned step, not a stall.
+          r->status = SolveStatus::kConverged;
+          r->message = "residual " + Num(res) + " at tolerance; no step reduced it further (round-off level), so the "
+                       "parameter-change criterion was not evaluated";
+          return;
+        }
+        if (!o.levenberg_marquardt) {
+          r->iterations.push_back({it + 1, res, alpha * MaxAbs(step.x), alpha, false, 0.0});
+          r->status = SolveStatus::kDiverged;
+          r->message = blown ? "the iterate became non-finite or exceeded " + Num(kDivergedNorm) + " at iteration " +
+                                   std::to_string(it + 1)
+                             : "line search stalled at residual " + Num(res) + ": a local minimum of |h|, not a root";
+          return;
+        }
+      }
+      // Newton step missing, stalled or blown up: Levenberg-Marquardt from here.
+      lm = true;
+      ++r->switches_to_lm;
+      nu = 2;
     }
-    const double moved = alpha * MaxAbs(step.x);
-    r->iterations.push_back({it + 1, res, moved, alpha});
-    if (!ht.allFinite() || MaxAbs(trial) > kDivergedNorm) {
+    // Levenberg-Marquardt: try steps, raising mu until the gain ratio is positive.
+    Eigen::VectorXd norms(j.cols());
+    for (int k = 0; k < j.outerSize(); ++k) norms(k) = j.col(k).norm();
+    if (scale_d.size() == 0) scale_d = Eigen::VectorXd::Zero(j.cols());
+    scale_d = scale_d.cwiseMax(norms);
+    const double floor = std::max(kLmScaleFloor * scale_d.maxCoeff(), 1e-300);
+    const Eigen::VectorXd dd = scale_d.cwiseMax(floor);
+    bool accepted = false;
+    Eigen::VectorXd trial, ht, step_x;
+    while (mu <= kLmMaxMu) {
+      const LinearSolve step = LevenbergMarquardtStep(j, h, dd, mu);
+      if (step.ok) {
+        trial = *y;
+        sys.Step(&trial, step.x, 1.0);
+        ht = sys.Residual(trial);
+        const double predicted = phi0 - (j * step.x + h).squaredNorm();
+        const double actual = ht.allFinite() ? phi0 - ht.squaredNorm() : -1.0;
+        if (predicted > 0 && actual > 0 && MaxAbs(trial) <= kDivergedNorm) {
+          const double rho = actual / predicted;  // gain ratio
+          mu *= std::max(1.0 / 3, 1 - std::pow(2 * rho - 1, 3));
+          nu = 2;
+          step_x = step.x;
+          accepted = true;
+          break;
+        }
+      }
+      ++r->lm_rejected;
+      mu *= nu;
+      nu *= 2;
+    }
+    if (!accepted) {
+      if (at_tolerance(*y, res)) {
+        r->status = SolveStatus::kConverged;
+        r->message = "residual " + Num(res) + " at tolerance; no Levenberg-Marquardt step reduced it further (round-off "
+                     "level), so the parameter-change criterion was not evaluated";
+        return;
+      }
       r->status = SolveStatus::kDiverged;
-      r->message = "the iterate became non-finite or exceeded " + Num(kDivergedNorm) + " at iteration " + std::to_string(it + 1);
+      r->message = "Levenberg-Marquardt stalled at residual " + Num(res) + " (mu > " + Num(kLmMaxMu) +
+                   "): a local minimum of |h|, not a root";
       return;
     }
-    if (o.line_search && alpha <= kMinAlpha && ht.squaredNorm() > phi0 &&
-        res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(*y).reshaped()))) {
-      // At a root already: round-off in an ill-conditioned step, not a stall.
-      r->status = SolveStatus::kConverged;
-      r->message = "residual " + Num(res) + " at tolerance; no step reduced it further (round-off level), so the "
-                   "parameter-change criterion was not evaluated";
-      return;
-    }
-    if (o.line_search && alpha <= kMinAlpha && ht.squaredNorm() > phi0) {
-      r->status = SolveStatus::kDiverged;
-      r->message = "line search stalled at residual " + Num(res) + ": a local minimum of |h|, not a root";
-      return;
-    }
+    const double moved = MaxAbs(step_x);
+    r->iterations.push_back({it + 1, res, moved, 1.0, true, mu});
+    ++r->lm_steps;
     *y = trial;
     h = ht;
-    const double scale = std::max(1.0, MaxAbs(sys.A(*y).reshaped()));
-    if (moved < o.step_tolerance && MaxAbs(h) <= o.residual_tolerance * scale) {
-      r->status = SolveStatus::kConverged;
-      r->message = "parameter change " + Num(moved) + " < " + Num(o.step_tolerance) + " after " + std::to_string(it + 1) + " iterations";
-      return;
-    }
+    if (done(moved, it, "Levenberg-Marquardt")) return;
+    // Small mu: the LM step is (nearly) the Gauss-Newton step; Newton's cheaper square solve
+    // takes over again (a few times at most, in case it keeps failing).
+    if (mu < kLmBackToNewtonMu && r->switches_to_lm < kLmMaxSwitches) lm = false;
   }
   r->status = SolveStatus::kIterationLimit;
-  r->message = "no convergence in " + std::to_string(o.max_iterations) + " iterations (residual " + Num(MaxAbs(h)) + ")";
+  r->message = "no convergence in " + std::to_string(o.max_iterations) + " iterations (residual " + Num(MaxAbs(h)) + "; " +
+               std::to_string(r->newton_steps) + " Newton, " + std::to_string(r->lm_steps) + " Levenberg-Marquardt steps)";
 }
 
 void Verify(const DualDomainProblem& p, const Eigen::MatrixXcd& targets, FactorizeReport* r) {
@@ -496,15 +613,25 @@ FactorizeReport Factorize(const DualDomainProblem& p, const FactorizeOptions& o,
   r.linear_solver_used = r.linear_solver_given;
 
   const auto t1 = Clock::now();
-  if (!full) {
+  if (!full && !o.levenberg_marquardt) {
     r.status = SolveStatus::kSingular;
     r.message = "the Jacobian stays rank deficient (rank " + std::to_string(r.jacobian_rank) + " of " +
                 std::to_string(r.jacobian_cols) + ") after assigning every target eigenvector element";
   } else {
+    // A start whose Jacobian SPQR finds rank deficient (an ill-conditioned start far from the
+    // root) still tries Newton (the LU may be regular to round-off) and falls back to
+    // Levenberg-Marquardt where it is not; the rank is checked again at the solution.
     LinearSolver method = o.linear_solver;
     if (method == LinearSolver::kAuto) method = sparse ? LinearSolver::kSparseLu : LinearSolver::kDenseQr;
     if (ctx != nullptr) ctx->Progress(0.4, "newton");
     Newton(sys, o, method, ctx, &y, &r);
+    if (!full) {
+      const RankInfo at_root = SparseQrRank(sys.Jacobian(y), o.rank_tolerance);
+      r.jacobian_rank_at_solution = static_cast<int>(at_root.rank);
+      r.message += "; the start's Jacobian was rank deficient (rank " + std::to_string(r.jacobian_rank) + " of " +
+                   std::to_string(r.jacobian_cols) + "), at the returned point its rank is " +
+                   std::to_string(at_root.rank);
+    }
   }
   r.seconds_newton = Seconds(t1);
   r.residual = MaxAbs(sys.Residual(y));

@@ -23,7 +23,7 @@ FactorizeOptions ReadOptions(const Reader& spec) {
   auto s = spec.Find("solver");
   if (!s) return o;
   s->OnlyKeys({"fill", "linear_solver", "max_iterations", "step_tolerance", "residual_tolerance", "rank_tolerance",
-               "line_search", "dense_limit"});
+               "line_search", "levenberg_marquardt", "dense_limit"});
   const std::string ls = s->String("linear_solver", "auto");
   if (ls == "auto") o.linear_solver = LinearSolver::kAuto;
   else if (ls == "dense_qr") o.linear_solver = LinearSolver::kDenseQr;
@@ -39,6 +39,7 @@ FactorizeOptions ReadOptions(const Reader& spec) {
   o.residual_tolerance = s->Number("residual_tolerance", o.residual_tolerance);
   o.rank_tolerance = s->Number("rank_tolerance", o.rank_tolerance);
   o.line_search = s->Bool("line_search", o.line_search);
+  o.levenberg_marquardt = s->Bool("levenberg_marquardt", o.levenberg_marquardt);
   o.dense_limit = static_cast<int>(s->IntegerIn("dense_limit", 0, 1000000, o.dense_limit));
   std::string why;
   if (!o.IsValid(&why)) {
@@ -96,7 +97,12 @@ Json Elements(const std::vector<assign::EigenvectorElement>& list, const models:
 Json ResultJson(const Parsed& p, const assign::FactorizeReport& r) {
   Json history = Json::array();
   for (const auto& it : r.iterations)
-    history.push_back({{"iteration", it.iteration}, {"residual", it.residual}, {"step", it.step}, {"alpha", it.alpha}});
+    history.push_back({{"iteration", it.iteration},
+                       {"residual", it.residual},
+                       {"step", it.step},
+                       {"alpha", it.alpha},
+                       {"method", it.levenberg_marquardt ? "levenberg_marquardt" : "newton"},
+                       {"mu", it.mu}});
   Json computed = Json::array();
   for (Eigen::Index k = 0; k < r.computed_eigenvalues.size(); ++k) computed.push_back(ToJson(r.computed_eigenvalues(k)));
   Json out = {
@@ -129,6 +135,12 @@ Json ResultJson(const Parsed& p, const assign::FactorizeReport& r) {
         {"linear_solver_used", r.linear_solver_used},
         {"iterations", r.iterations.size()},
         {"history", history},
+        {"globalisation",
+         {{"levenberg_marquardt", p.options.levenberg_marquardt},
+          {"newton_steps", r.newton_steps},
+          {"levenberg_marquardt_steps", r.lm_steps},
+          {"rejected_steps", r.lm_rejected},
+          {"switches_to_levenberg_marquardt", r.switches_to_lm}}},
         {"residual", r.residual},
         {"step_tolerance", p.options.step_tolerance}}},
       {"verification",
@@ -140,6 +152,7 @@ Json ResultJson(const Parsed& p, const assign::FactorizeReport& r) {
       {"structure_linearised", r.structure_linearised},
       {"timing", {{"selection_s", r.seconds_selection}, {"newton_s", r.seconds_newton}}},
   };
+  if (r.jacobian_rank_at_solution >= 0) out["rank"]["rank_at_solution"] = r.jacobian_rank_at_solution;
   if (r.structure_linearised) {
     out["note"] = "the model's entries are coupled nonlinearly; factorize used their linear dependencies at the "
                   "given parameters, so realize may find A~ only approximately";

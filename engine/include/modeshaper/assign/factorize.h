@@ -67,6 +67,9 @@ struct FactorizeOptions {
   double residual_tolerance = 1e-9;   // on max |h_i| at the end
   double rank_tolerance = 1e-10;      // relative to the largest column norm (SPQR tol)
   bool line_search = true;            // Armijo backtracking on ||h||^2 / 2
+  // Levenberg-Marquardt where the Newton step is missing (singular J), the line search stalls,
+  // or the start's Jacobian is rank deficient; false: those end as singular / diverged.
+  bool levenberg_marquardt = true;
   int dense_limit = 600;              // kAuto: dense QR up to this many unknowns
   bool IsValid(std::string* why) const;
 };
@@ -82,7 +85,9 @@ struct NewtonIterate {
   int iteration = 0;
   double residual = 0;  // max |h| before the step
   double step = 0;      // max |alpha * delta|
-  double alpha = 0;
+  double alpha = 0;     // Newton: line-search step length; Levenberg-Marquardt: 1
+  bool levenberg_marquardt = false;  // the step was a Levenberg-Marquardt step
+  double mu = 0;        // LM: damping after the step's gain-ratio update
 };
 
 struct FactorizeReport {
@@ -105,6 +110,10 @@ struct FactorizeReport {
   double rank_tolerance_used = 0;
   std::string linear_solver_given, linear_solver_used;
   std::vector<NewtonIterate> iterations;
+  // Globalisation: accepted steps of each kind, rejected LM trials (mu raised), hand-overs
+  // from Newton to LM (a singular J, a stalled line search, or a rank-deficient start).
+  int newton_steps = 0, lm_steps = 0, lm_rejected = 0, switches_to_lm = 0;
+  int jacobian_rank_at_solution = -1;  // SPQR rank at the returned point when the start's was deficient
   double residual = 0;                // max |h~| at the returned point
   // Independent check with Eigen's eigensolver on the returned A~.
   Eigen::VectorXcd computed_eigenvalues;  // matched to [lambda, conj(lambda)]
