@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 #include "assign/block_null_space.h"
 #include "assign/dual_domain_system.h"
@@ -44,6 +45,11 @@ constexpr double kLmBackToNewtonMu = 1e-6;
 constexpr int kLmMaxSwitches = 4;          // Newton -> LM hand-overs before LM stays
 constexpr double kLmShortStep = 1.0 / 64;  // accepted Newton step lengths below this hand over to LM
 constexpr double kLmScaleFloor = 1e-12;   // D entries below this share of the largest are raised
+// A crawl is not convergence: when kLmStallWindow accepted LM steps in a row lowered the
+// residual by less than kLmStallFactor, the run stops (diverged) instead of spending minutes
+// (N = 100 from the nominal start fell ~1 % per 2 s step) until the iteration limit.
+constexpr int kLmStallWindow = 20;
+constexpr double kLmStallFactor = 10.0;
 
 std::string Num(double v) {
   std::ostringstream s;
@@ -375,6 +381,7 @@ void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver
   bool lm = false;
   double mu = kLmInitialMu, nu = 2;
   Eigen::VectorXd scale_d;  // More's D: running maximum of J's column norms
+  std::vector<double> lm_residuals;  // residual after each accepted LM step since the last Newton step
   auto at_tolerance = [&](const Eigen::VectorXd& yy, double res) {
     return res <= o.residual_tolerance * std::max(1.0, MaxAbs(sys.A(yy).reshaped()));
   };
@@ -446,6 +453,7 @@ void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver
           const double moved = alpha * MaxAbs(step.x);
           r->iterations.push_back({it + 1, res, moved, alpha, false, 0.0});
           ++r->newton_steps;
+          lm_residuals.clear();
           *y = trial;
           h = ht;
           if (done(moved, it, "Newton")) return;
@@ -527,6 +535,17 @@ void Newton(const DualDomainSystem& sys, const FactorizeOptions& o, LinearSolver
     *y = trial;
     h = ht;
     if (done(moved, it, "Levenberg-Marquardt")) return;
+    lm_residuals.push_back(MaxAbs(h));
+    const std::size_t m = lm_residuals.size();
+    if (m > static_cast<std::size_t>(kLmStallWindow) &&
+        lm_residuals[m - 1 - kLmStallWindow] < kLmStallFactor * lm_residuals[m - 1] && !at_tolerance(*y, MaxAbs(h))) {
+      r->status = SolveStatus::kDiverged;
+      r->message = "Levenberg-Marquardt crawling: the residual fell only from " + Num(lm_residuals[m - 1 - kLmStallWindow]) +
+                   " to " + Num(lm_residuals[m - 1]) + " over the last " + std::to_string(kLmStallWindow) +
+                   " steps (" + std::to_string(r->newton_steps) + " Newton, " + std::to_string(r->lm_steps) +
+                   " Levenberg-Marquardt steps); try another start";
+      return;
+    }
     // Small mu: the LM step is (nearly) the Gauss-Newton step; Newton's cheaper square solve
     // takes over again (a few times at most, in case it keeps failing).
     if (mu < kLmBackToNewtonMu && r->switches_to_lm < kLmMaxSwitches) lm = false;
