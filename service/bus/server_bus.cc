@@ -4,7 +4,8 @@
 // Not a DDS ContentFilteredTopic: Fast DDS 2.9 applies content filters to key-only
 // unregister samples too (fixed upstream in eProsima/Fast-DDS#4876, not in Debian 12's 2.9.1),
 // and the SDK unregisters every request instance once answered, which made servers crash in
-// the SQL filter's DynamicData and stalled KEEP_ALL request streams.
+// the SQL filter's DynamicData (the request stall seen in the benchmark had another cause:
+// unregister_instance called from the reception callback, see clients/sdk/src/client.cc).
 //   job_status   writer, keyed TRANSIENT_LOCAL state
 //   job_result   writer, keyed TRANSIENT_LOCAL state, related_sample_identity = the request's
 //   server_info  writer, liveliness AUTOMATIC
