@@ -212,5 +212,30 @@ TEST(IpoptBackend, DerivativeCheckerFindsNoErrorsOnThePendulum) {
   }
 }
 
+// The dense KKT solver is reentrant (MUMPS was not, so Ipopt solves were serialised): a study
+// on 2 threads gives every trial exactly as one thread does.
+TEST(IpoptBackend, ConcurrentTrialsMatchSequentialOnes) {
+  for (const char* formulation : {"strict", "relaxed"}) {
+    OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", formulation));
+    auto backend = MakeBackend(BackendKind::kIpopt);
+    StudyOptions st;
+    st.random_trials = 8;
+    st.seed = 3;
+    st.threads = 1;
+    const StudyResult one = MonteCarlo(s.problem, *backend, s.solver, st, JobContext());
+    st.threads = 2;
+    const StudyResult two = MonteCarlo(s.problem, *backend, s.solver, st, JobContext());
+    ASSERT_EQ(one.trials.size(), two.trials.size());
+    for (std::size_t i = 0; i < one.trials.size(); ++i) {
+      EXPECT_EQ(one.trials[i].figures.j_comp, two.trials[i].figures.j_comp) << formulation << " trial " << i;
+      EXPECT_EQ(one.trials[i].solve.evaluations, two.trials[i].solve.evaluations) << formulation << " trial " << i;
+      EXPECT_EQ(one.trials[i].solve.status, two.trials[i].solve.status) << formulation << " trial " << i;
+    }
+    if (std::string(formulation) == "strict") {
+      EXPECT_LT(one.summary.j_max, 1.46);  // every start at the best design, 1.44993
+    }
+  }
+}
+
 }  // namespace
 }  // namespace modeshaper::optimize

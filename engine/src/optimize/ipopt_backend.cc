@@ -1,11 +1,13 @@
 // Ipopt (interior point) with exact first derivatives and an L-BFGS Hessian.
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
+#include <coin/IpTNLPAdapter.hpp>
 
 #include <cmath>
 #include <mutex>
 
 #include "optimize/backends.h"
+#include "optimize/dense_kkt_solver.h"
 
 namespace modeshaper::optimize::internal {
 namespace {
@@ -14,6 +16,9 @@ using Ipopt::Index;
 using Ipopt::Number;
 
 constexpr double kIpoptInf = 1e20;
+// KKT systems up to this order (variables + constraints) are factorized densely
+// (dense_kkt_solver.h: reentrant, no per-call overhead); larger ones go to MUMPS.
+constexpr int kDenseKktMaxOrder = 400;
 
 double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kIpoptInf : -kIpoptInf); }
 
@@ -242,9 +247,20 @@ class IpoptBackend : public Backend {
       opts.SetNumericValue("derivative_test_tol", 1e-4);
     }
     Ipopt::ApplicationReturnStatus s;
-    {
+    if (nlp.variables() + nlp.constraints() <= kDenseKktMaxOrder) {
+      opts.SetStringValue("linear_solver", "custom");
+      s = app->Initialize();
+      if (s == Ipopt::Solve_Succeeded) {
+        // What OptimizeTNLP does, with the dense solver's algorithm builder.
+        Ipopt::SmartPtr<Ipopt::NLP> tnlp_adapter =
+            new Ipopt::TNLPAdapter(Ipopt::GetRawPtr(adapter), Ipopt::ConstPtr(app->Jnlst()));
+        Ipopt::SmartPtr<Ipopt::AlgorithmBuilder> builder = MakeDenseKktAlgorithmBuilder();
+        s = app->OptimizeNLP(tnlp_adapter, builder);
+      }
+      app = nullptr;
+    } else {
       // Ipopt 3.11 with Debian's sequential MUMPS is not reentrant (two concurrent solves
-      // crashed here): one Ipopt solve at a time; the other backends run in parallel.
+      // crashed here): one MUMPS solve at a time.
       // The application (and its MUMPS instance, JOB = -2 on destruction) is released inside
       // the lock too: a concurrent release aborted MUMPS ("Instance Error 1 in DMUMPS_F77").
       static std::mutex mumps;
