@@ -1,10 +1,28 @@
 // Strict (eq. 90) and relaxed (eq. 92) formulations: values and exact first derivatives.
 #include "optimize/formulation.h"
 
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 
 namespace modeshaper::optimize::internal {
 namespace {
+
+// The last closed loop each thread built, by the reduced design y that gave it: a pattern
+// search poll along one of the relaxed formulation's free eigenstate variables leaves y (so
+// A~) unchanged, and rebuilding A~ (mass-matrix solve) was most of such an evaluation. Keyed
+// by the DesignNlp's id, so a new problem at a recycled address never reads a stale entry.
+struct ClosedLoopCache {
+  std::uint64_t owner = 0;
+  Eigen::VectorXd y, design;
+  Eigen::MatrixXd a;
+};
+thread_local ClosedLoopCache closed_loop_cache;
+
+std::uint64_t NextNlpId() {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinVectorNorm = 1e-8;  // relaxed: a free eigenvector must not vanish
@@ -17,7 +35,7 @@ double Width(const VariableBound& b) {
 }  // namespace
 
 DesignNlp::DesignNlp(const OptimizeProblem& p, const std::string& path)
-    : problem_(p), map_(p, path), targets_(Targets(p)) {
+    : problem_(p), map_(p, path), targets_(Targets(p)), id_(NextNlpId()) {
   const int n = p.model->states();
   unspecified_ = n - static_cast<int>(p.targets.size());
   const int ny = map_.reduced();
@@ -130,11 +148,23 @@ bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
 bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
   const int ny = map_.reduced();
   const Eigen::VectorXd y = x.head(ny);
-  const Eigen::VectorXd design = map_.Design(y);
-  const Eigen::VectorXd full = FullParameters(problem_, design);
   models::Derivatives d;
-  if (derivatives) d = problem_.model->Differentiate(full);
-  else d.a = problem_.model->ClosedLoop(full);
+  Eigen::VectorXd design;
+  ClosedLoopCache& cache = closed_loop_cache;
+  if (derivatives) {
+    design = map_.Design(y);
+    d = problem_.model->Differentiate(FullParameters(problem_, design));
+  } else if (cache.owner == id_ && cache.y == y) {
+    design = cache.design;
+    d.a = cache.a;
+  } else {
+    design = map_.Design(y);
+    d.a = problem_.model->ClosedLoop(FullParameters(problem_, design));
+    cache.owner = id_;
+    cache.y = y;
+    cache.design = design;
+    cache.a = d.a;
+  }
   if (!d.a.allFinite()) return false;
   const int nlin = LinearCount();
   out->c.resize(constraints());

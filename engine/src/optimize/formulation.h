@@ -1,6 +1,7 @@
 #pragma once
 // Strict (eq. 90) and relaxed (eq. 92) formulations as Nlps over the design variables left
 // free by the model's linear equalities.
+#include <cstdint>
 #include <memory>
 
 #include "modeshaper/optimize/nlp.h"
@@ -71,6 +72,7 @@ class DesignNlp : public Nlp {
   TargetMatrices targets_;
   int unspecified_ = 0;
   Eigen::VectorXd lower_, upper_, c_lower_, c_upper_, scale_;
+  std::uint64_t id_;  // keys the per-thread closed-loop cache (formulation.cc)
 };
 
 }  // namespace modeshaper::optimize::internal

@@ -43,11 +43,10 @@ class Search {
     Candidate c;
     c.x = x;
     ++evaluations_;
-    NlpPoint p;
-    if (!nlp_.Evaluate(x, false, &p)) return c;
+    if (!nlp_.Evaluate(x, false, &point_)) return c;
     c.ok = true;
-    c.f = p.f;
-    c.h = Violation(nlp_, x, p.c);
+    c.f = point_.f;
+    c.h = Violation(nlp_, x, point_.c);
     return c;
   }
 
@@ -64,6 +63,7 @@ class Search {
   const Nlp& nlp_;
   int max_evals_;
   int evaluations_ = 0;
+  NlpPoint point_;  // reused: its vectors keep their storage between evaluations
 };
 
 class PatternSearch : public Backend {

@@ -101,8 +101,11 @@ double Violation(const Nlp& nlp, const Eigen::VectorXd& x, const Eigen::VectorXd
     if (v > hi) h += (v - hi) * (v - hi);
     if (v < lo) h += (lo - v) * (lo - v);
   };
-  for (Eigen::Index i = 0; i < x.size(); ++i) add(x(i), nlp.lower()(i), nlp.upper()(i));
-  for (Eigen::Index i = 0; i < c.size(); ++i) add(c(i), nlp.constraint_lower()(i), nlp.constraint_upper()(i));
+  // The bounds fetched once: the virtual calls per element were 10 % of a pattern search poll.
+  const Eigen::VectorXd &lower = nlp.lower(), &upper = nlp.upper();
+  const Eigen::VectorXd &c_lower = nlp.constraint_lower(), &c_upper = nlp.constraint_upper();
+  for (Eigen::Index i = 0; i < x.size(); ++i) add(x(i), lower(i), upper(i));
+  for (Eigen::Index i = 0; i < c.size(); ++i) add(c(i), c_lower(i), c_upper(i));
   return h;
 }
 

@@ -21,7 +21,15 @@ TargetMatrices Targets(const OptimizeProblem& p) {
 }
 
 Eigen::MatrixXcd Residual(const Eigen::MatrixXd& a, const Eigen::MatrixXcd& x, const Eigen::VectorXcd& lambda) {
-  return a.cast<std::complex<double>>() * x - x * lambda.asDiagonal();
+  // A~ is real: two real products instead of a complex one on a complex copy of A~.
+  const Eigen::Index n = a.rows(), m = x.cols();
+  Eigen::MatrixXd re(n, m), im(n, m);
+  re.noalias() = a * x.real();
+  im.noalias() = a * x.imag();
+  Eigen::MatrixXcd r(n, m);
+  for (Eigen::Index j = 0; j < m; ++j)
+    for (Eigen::Index i = 0; i < n; ++i) r(i, j) = std::complex<double>(re(i, j), im(i, j)) - x(i, j) * lambda(j);
+  return r;
 }
 
 double MatrixNorm(const Eigen::MatrixXcd& r, Norm norm) {
