@@ -5,6 +5,8 @@
 //   modeshaper report RESULT.json --out DIR [--job JOB.json]          figures + HTML page
 //   modeshaper kinds | version
 //   modeshaper submit | status | cancel | servers | watch | plant   over DDS (remote.cc)
+// File references in the job ("csv_file", "json_file") are read relative to the job file's
+// directory before the job is validated, run or submitted (modeshaper/io/file_refs.h).
 // Exit codes: 0 ok, 1 job failed (typed error JSON written), 2 usage or I/O error.
 #include <cstdio>
 #include <fstream>
@@ -71,6 +73,9 @@ int Run(const std::vector<std::string>& args, bool validate_only) {
   if (!modeshaper::cli::ReadInput(job_path, &text)) {
     std::cerr << "modeshaper: cannot read " << job_path << "\n";
     return kUsage;
+  }
+  if (modeshaper::Json error; !modeshaper::cli::ResolveJobFiles(job_path, &text, &error)) {
+    return Emit(error, out_path, compact);
   }
   if (validate_only) return Emit(modeshaper::ValidateJobText(text), out_path, compact);
   modeshaper::JobContext::ProgressFn fn;

@@ -156,6 +156,11 @@ int Submit(const Args& a) {
     std::cerr << "modeshaper: cannot read " << a.positional[0] << "\n";
     return kUsage;
   }
+  // File references are read here, on the client: the server sees a self-contained job.
+  if (Json error; !ResolveJobFiles(a.positional[0], &text, &error)) {
+    std::cout << error.dump(a.compact ? -1 : 2) << "\n";
+    return kJobFailed;
+  }
   sdk::SubmitOptions so;
   so.target = a.target;
   so.deadline_s = a.deadline_s;

@@ -1,10 +1,13 @@
 // The inverse_dynamics job kind: recorded trials as JSON and CSV, and typed errors for bad input.
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 
 #include <gtest/gtest.h>
 
 #include "modeshaper/caterpillar/synthetic.h"
+#include "modeshaper/io/file_refs.h"
 #include "modeshaper/job.h"
 
 namespace modeshaper {
@@ -56,6 +59,7 @@ std::string Csv(const Json& rows, const std::string& first) {
 
 void ExpectError(const Json& job, const std::string& path, const std::string& fragment) {
   const Json r = RunJob(job);
+  EXPECT_EQ(ValidateJob(job)["error"], r["error"]) << "validate and run disagree";
   ASSERT_EQ(r["status"], "error") << r.dump();
   EXPECT_EQ(r["error"]["code"], "invalid_spec") << r.dump();
   EXPECT_EQ(r["error"]["path"], path) << r.dump();
@@ -161,6 +165,126 @@ TEST(InverseDynamicsKind, SyntheticBothModesReportsTheQuasiStaticTest) {
   EXPECT_LT(std::abs(r["result"]["quasi_static_test"]["correlation_change_percent"]["y"].get<double>()), 5.0);
   EXPECT_LT(r["result"]["synthetic"]["max_joint_error"].get<double>(), 1e-4);
   EXPECT_EQ(RunJob(job)["result"], r["result"]);
+}
+
+TEST(InverseDynamicsKind, ReportsStatusAndResidualOfEveryFrame) {
+  const Json r = RunJob(RecordedJob());
+  ASSERT_EQ(r["status"], "ok");
+  const Json& ik = r["result"]["inverse_kinematics"]["per_frame"];
+  ASSERT_EQ(ik["status"].size(), static_cast<std::size_t>(kFrames));
+  ASSERT_EQ(ik["max_marker_residual"].size(), static_cast<std::size_t>(kFrames));
+  for (int f = 0; f < kFrames; ++f) {
+    EXPECT_EQ(ik["status"][f], "converged") << f;
+    EXPECT_LE(ik["rms_residual"][f].get<double>(), ik["max_marker_residual"][f].get<double>() + 1e-15) << f;
+  }
+  const Json& id = r["result"]["inverse_dynamics"][0]["per_frame"];
+  ASSERT_EQ(id["status"].size(), static_cast<std::size_t>(kFrames));
+  double worst = 0;
+  for (int f = 0; f < kFrames; ++f) {
+    EXPECT_EQ(id["status"][f], "converged") << f;
+    worst = std::max(worst, id["equilibrium_residual"][f].get<double>());
+  }
+  EXPECT_DOUBLE_EQ(worst, r["result"]["inverse_dynamics"][0]["max_equilibrium_residual"].get<double>());
+}
+
+TEST(InverseDynamicsKind, AcceptsCapitalisedFrameColumnsAndChecksForcePlateTimes) {
+  Json job = RecordedJob();
+  const Json inline_result = RunJob(job)["result"]["inverse_dynamics"][0]["mean_correlation"];
+  Json& t = job["spec"]["trial"];
+  const Json marker_rows = t["markers"]["frames"], force_rows = t["ground_reactions"]["frames"];
+  t["markers"] = {{"csv", Csv(marker_rows, "Frame")}};
+  t["ground_reactions"] = {{"csv", Csv(force_rows, "FRAME")}};
+  const Json r = RunJob(job);
+  ASSERT_EQ(r["status"], "ok") << r.dump().substr(0, 500);
+  EXPECT_NEAR(r["result"]["inverse_dynamics"][0]["mean_correlation"]["y"].get<double>(), inline_result["y"].get<double>(), 1e-9);
+  // A force-plate table sampled at another rate (its time column in seconds, 200 Hz).
+  std::string text = "time";
+  for (std::size_t c = 0; c < force_rows[0].size(); ++c) text += ",c" + std::to_string(c);
+  text += "\n";
+  for (std::size_t f = 0; f < force_rows.size(); ++f) {
+    std::ostringstream row;
+    row << std::setprecision(17) << 0.005 * static_cast<double>(f);
+    for (const auto& v : force_rows[f]) row << "," << v.get<double>();
+    text += row.str() + "\n";
+  }
+  t["ground_reactions"] = {{"csv", text}};
+  ExpectError(job, "/spec/trial/ground_reactions", "frame 1: time column gives t = 0.005 s");
+}
+
+std::filesystem::path WriteFile(const std::filesystem::path& p, const std::string& text) {
+  std::filesystem::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << text;
+  return p;
+}
+
+TEST(InverseDynamicsKind, ReadsMarkerForcePlateAndContactFilesGivenByReference) {
+  Json job = RecordedJob();
+  const Json inline_result = RunJob(job)["result"];
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "caterpillar_file_refs" / "data";
+  Json& t = job["spec"]["trial"];
+  WriteFile(dir / "markers.csv", Csv(t["markers"]["frames"], "frame"));
+  WriteFile(dir / "forces.csv", Csv(t["ground_reactions"]["frames"], "frame"));
+  WriteFile(dir / "contacts.json", t["contacts"].dump());
+  t["markers"] = {{"csv_file", "data/markers.csv"}};
+  t["ground_reactions"] = {{"csv_file", (dir / "forces.csv").string()}};  // absolute
+  t["contacts"] = {{"json_file", "data/contacts.json"}};
+  // The engine never reads files: an unresolved reference is a typed error naming it.
+  ExpectError(job, "/spec/trial/markers/csv_file", "read by the modeshaper CLI");
+  ResolveFileReferences(job, dir.parent_path());
+  EXPECT_TRUE(job["spec"]["trial"]["markers"].contains("csv"));
+  EXPECT_FALSE(job["spec"]["trial"]["markers"].contains("csv_file"));
+  const Json r = RunJob(job);
+  ASSERT_EQ(r["status"], "ok") << r.dump().substr(0, 500);
+  EXPECT_NEAR(r["result"]["inverse_dynamics"][0]["mean_correlation"]["y"].get<double>(),
+              inline_result["inverse_dynamics"][0]["mean_correlation"]["y"].get<double>(), 1e-9);
+  EXPECT_EQ(r["result"]["inverse_kinematics"]["status_counts"], inline_result["inverse_kinematics"]["status_counts"]);
+}
+
+TEST(InverseDynamicsKind, RejectsFileReferencesThatCannotBeRead) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "caterpillar_file_refs_bad";
+  auto error_of = [&](Json job) {
+    try {
+      ResolveFileReferences(job, dir);
+    } catch (const JobError& e) {
+      return ErrorJson(e.error());
+    }
+    return Json();
+  };
+  Json job = RecordedJob();
+  job["spec"]["trial"]["markers"] = {{"csv_file", "nowhere.csv"}};
+  Json e = error_of(job);
+  EXPECT_EQ(e["code"], "invalid_spec");
+  EXPECT_EQ(e["path"], "/spec/trial/markers/csv_file");
+  EXPECT_NE(e["message"].get<std::string>().find("no such file"), std::string::npos) << e.dump();
+  WriteFile(dir / "broken.json", "{\"period\": 3.54,");
+  job = RecordedJob();
+  job["spec"]["trial"]["contacts"] = {{"json_file", "broken.json"}};
+  e = error_of(job);
+  EXPECT_EQ(e["path"], "/spec/trial/contacts/json_file");
+  EXPECT_NE(e["message"].get<std::string>().find("not valid JSON"), std::string::npos) << e.dump();
+  job["spec"]["trial"]["contacts"] = {{"json_file", "broken.json"}, {"period", 1}};
+  EXPECT_NE(error_of(job)["message"].get<std::string>().find("only key"), std::string::npos);
+  job = RecordedJob();
+  job["spec"]["trial"]["markers"] = {{"csv_file", 3}};
+  EXPECT_EQ(error_of(job)["path"], "/spec/trial/markers/csv_file");
+}
+
+TEST(InverseDynamicsKind, ShippedFileExampleMatchesTheInlineCsvExample) {
+  const std::filesystem::path examples =
+      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "schemas" / "examples";
+  auto load = [&](const char* name) {
+    std::ifstream in(examples / name);
+    return Json::parse(in);
+  };
+  Json files = load("inverse_dynamics_recorded_files.json");
+  ResolveFileReferences(files, examples);
+  Json inline_csv = load("inverse_dynamics_recorded_csv.json");
+  inline_csv["spec"]["output"] = files["spec"]["output"];
+  const Json a = RunJob(files), b = RunJob(inline_csv);
+  ASSERT_EQ(a["status"], "ok") << a.dump().substr(0, 500);
+  ASSERT_EQ(b["status"], "ok") << b.dump().substr(0, 500);
+  EXPECT_EQ(a["result"]["frames"], 120);
+  EXPECT_EQ(a["result"]["inverse_dynamics"], b["result"]["inverse_dynamics"]);
 }
 
 }  // namespace

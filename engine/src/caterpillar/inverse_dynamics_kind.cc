@@ -42,7 +42,7 @@ Json IkJson(const CaterpillarModel& m, const std::vector<IkFrame>& ik, bool seri
   int max_iter = 0, ground = 0;
   double sum_iter = 0;
   Eigen::MatrixXd z(static_cast<Eigen::Index>(ik.size()), m.ConfigurationSize());
-  Json rms = Json::array(), iters = Json::array();
+  Json rms = Json::array(), worst = Json::array(), iters = Json::array(), status = Json::array();
   for (std::size_t f = 0; f < ik.size(); ++f) {
     const IkFrame& k = ik[f];
     ++counts[std::string(ToString(k.status))];
@@ -54,7 +54,9 @@ Json IkJson(const CaterpillarModel& m, const std::vector<IkFrame>& ik, bool seri
     ground += k.active_ground > 0 ? 1 : 0;
     z.row(static_cast<Eigen::Index>(f)) = k.z.transpose();
     rms.push_back(k.rms_residual);
+    worst.push_back(k.max_residual);
     iters.push_back(k.iterations);
+    status.push_back(std::string(ToString(k.status)));
   }
   const double nf = static_cast<double>(std::max<std::size_t>(1, ik.size()));
   Json out = {{"solver", "bounded Levenberg-Marquardt, LSI steps (Lawson-Hanson), warm-started"},
@@ -66,7 +68,7 @@ Json IkJson(const CaterpillarModel& m, const std::vector<IkFrame>& ik, bool seri
               {"variables", "x1, y1, L1, theta1, L2, theta2, ..., Ln, thetan"}};
   if (series) {
     out["configurations"] = ToJson(z);
-    out["per_frame"] = {{"rms_residual", rms}, {"iterations", iters}};
+    out["per_frame"] = {{"status", status}, {"rms_residual", rms}, {"max_marker_residual", worst}, {"iterations", iters}};
   }
   return out;
 }
@@ -99,6 +101,13 @@ Json DynamicsJson(const CaterpillarModel& m, const Trial& t, const DynamicsSerie
               {"inertial_fraction", {{"total_x", d.max_inertial_x}, {"total_y", d.max_inertial_y},
                                      {"largest_link", d.max_link_inertial}}}};
   if (series) {
+    Json status = Json::array(), residual = Json::array(), active = Json::array();
+    for (const IdFrame& f : d.frames) {
+      status.push_back(std::string(ToString(f.status)));
+      residual.push_back(NumberOrNull(f.residual));
+      active.push_back(f.active);
+    }
+    out["per_frame"] = {{"status", status}, {"equilibrium_residual", residual}, {"active_constraints", active}};
     out["ground_reactions"] = reactions;
     out["internal"] = {{"axial", ToJson(d.axial)}, {"shear", ToJson(d.shear)}, {"torque", ToJson(d.torque)},
                        {"note", "rows = frames, columns = joints 1..n; axial > 0 is compression"}};
@@ -121,11 +130,12 @@ Json ComparisonJson(const DynamicsSeries& qs, const DynamicsSeries& dy) {
 // How well the analysis recovered the generator's truth.
 Json TruthJson(const CaterpillarModel& m, const Crawl& c, const std::vector<IkFrame>& ik,
                const std::vector<const DynamicsSeries*>& series) {
-  double joint = 0, length = 0, angle = 0;
+  double joint = 0, length = 0, angle = 0, joint_sq = 0;
   for (std::size_t f = 0; f < ik.size(); ++f) {
     const Pose est = PoseOf(m, ik[f].z);
     const Pose& truth = c.kinematics.poses[f];
     joint = std::max(joint, (est.joints - truth.joints).colwise().norm().maxCoeff());
+    joint_sq += (est.joints - truth.joints).squaredNorm();
     length = std::max(length, (est.lengths - truth.lengths).cwiseAbs().maxCoeff());
     angle = std::max(angle, (est.angles - truth.angles).cwiseAbs().maxCoeff());
   }
@@ -139,7 +149,8 @@ Json TruthJson(const CaterpillarModel& m, const Crawl& c, const std::vector<IkFr
                      {"min_correlation_to_truth", {{"x", rho.col(0).minCoeff()}, {"y", rho.col(1).minCoeff()}}},
                      {"max_reaction_error_fraction", (d->reactions - c.true_reactions).cwiseAbs().maxCoeff() / m.BodyWeight()}});
   }
-  return {{"max_joint_error", joint}, {"max_length_error", length}, {"max_angle_error", angle},
+  const double joint_rms = std::sqrt(joint_sq / std::max(1.0, static_cast<double>(ik.size()) * (m.LinkCount() + 1)));
+  return {{"max_joint_error", joint}, {"rms_joint_error", joint_rms}, {"max_length_error", length}, {"max_angle_error", angle},
           {"active_constraint_frames", c.active_constraint_frames}, {"dynamics", modes}};
 }
 

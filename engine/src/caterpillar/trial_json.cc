@@ -1,5 +1,6 @@
 #include "caterpillar/trial_json.h"
 
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -152,14 +153,28 @@ CrawlOptions ReadSynthetic(const Reader& s, std::uint64_t seed) {
   return o;
 }
 
-bool IsTimeColumn(const std::string& name) {
+std::string Lower(const std::string& name) {
   std::string s;
   for (char c : name) s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+bool IsTimeColumn(const std::string& name) {
+  const std::string s = Lower(name);
   return s == "frame" || s == "time" || s == "t" || s == "time_s";
 }
 
 // Frames x values of a CSV or JSON table. `time` receives the first column when it is frame/time.
+// A file reference the client did not resolve (modeshaper/io/file_refs.h).
+void RejectFileReference(const Reader& r, std::string_view key, std::string_view instead) {
+  if (r.Has(key)) {
+    r.At(key).Fail("is a file reference, read by the modeshaper CLI (run, validate, submit) before the job reaches the "
+                   "engine; other clients must send " + std::string(instead));
+  }
+}
+
 Eigen::MatrixXd ReadTable(const Reader& r, std::string_view what, Eigen::VectorXd* time, std::string* time_kind) {
+  RejectFileReference(r, "csv_file", "the file's text as 'csv'");
   r.OnlyKeys({"csv", "frames", "times"});
   if (r.Has("csv") == r.Has("frames")) r.Fail("give exactly one of 'csv' (text) or 'frames' (array of rows)");
   if (auto csv = r.Find("csv")) {
@@ -167,7 +182,7 @@ Eigen::MatrixXd ReadTable(const Reader& r, std::string_view what, Eigen::VectorX
     const bool timed = !t.header.empty() && IsTimeColumn(t.header.front());
     if (timed) {
       *time = t.values.col(0);
-      *time_kind = t.header.front();
+      *time_kind = Lower(t.header.front());  // "frame" (index) or a time in seconds
       for (Eigen::Index i = 0; i < time->size(); ++i) {
         if (!std::isfinite((*time)(i))) csv->Fail("row " + std::to_string(i + 2) + ": the " + t.header.front() + " cell is empty or not a number");
       }
@@ -199,6 +214,7 @@ Eigen::MatrixXd ReadTable(const Reader& r, std::string_view what, Eigen::VectorX
 
 std::vector<std::vector<bool>> ReadStance(const Reader& c, const CaterpillarModel& m, const Eigen::VectorXd& times,
                                           ContactTemplate* tmpl) {
+  RejectFileReference(c, "json_file", "the template itself");
   c.OnlyKeys({"period", "phase_at_first_frame", "prolegs", "stance"});
   const std::size_t np = m.prolegs.size();
   if (c.Has("stance") == c.Has("prolegs")) c.Fail("give exactly one of 'prolegs' (swing template) or 'stance' (per frame)");
@@ -300,6 +316,19 @@ Trial ReadRecordedTrial(const Reader& t, const CaterpillarModel& m) {
   if (trial.reactions.cols() != 2 * np) {
     gr.Fail("has " + std::to_string(trial.reactions.cols()) + " force columns; the model's " + std::to_string(np) +
             " prolegs need " + std::to_string(2 * np) + " (x, y per proleg)");
+  }
+  if (gtime.size() > 0) {
+    // Its own frame/time column: the same uniform sampling as the markers (each table's first
+    // sample is its time origin, since marker and force-plate clocks need not agree).
+    const double scale = gkind == "frame" ? 1.0 / trial.sample_rate : 1.0;
+    const double dt = 1.0 / trial.sample_rate;
+    for (Eigen::Index f = 1; f < frames; ++f) {
+      const double at = (gtime(f) - gtime(0)) * scale;
+      if (std::abs(at - trial.times(f)) > 1e-6 * dt + 1e-9) {
+        gr.Fail("frame " + std::to_string(f) + ": " + gkind + " column gives t = " + Num(at) + " s after its first row, the marker tracks " +
+                Num(trial.times(f)) + " s (both must be sampled uniformly at sample_rate " + Num(trial.sample_rate) + " Hz)");
+      }
+    }
   }
   if (!trial.reactions.allFinite()) gr.Fail("has an empty or non-numeric cell (write 0 for a proleg off the ground)");
   ContactTemplate tmpl;
