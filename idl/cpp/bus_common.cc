@@ -5,7 +5,10 @@
 #include <mutex>
 #include <random>
 
+#include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/topic/IContentFilter.hpp>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
 #include "modeshaper_busTypeObject.h"
@@ -51,6 +54,88 @@ int ResolveDomain(int domain) {
   return 0;
 }
 
+bool ClientIdMatches(const unsigned char* data, std::size_t length, const std::string& client_id) {
+  // Encapsulation: {0x00, 0x00} CDR big endian, {0x00, 0x01} little endian; then the body,
+  // alignment relative to its start: octet[16] job_id, string server_id, string client_id.
+  if (length < 4 || data[0] != 0 || data[1] > 1) return true;
+  const bool little = data[1] == 1;
+  const unsigned char* body = data + 4;
+  const std::size_t size = length - 4;
+  std::size_t at = 16;
+  auto read_string = [&](const unsigned char** text, std::uint32_t* n) {
+    at = (at + 3) & ~std::size_t{3};
+    if (at + 4 > size) return false;
+    const unsigned char* b = body + at;
+    *n = little ? (b[0] | b[1] << 8 | b[2] << 16 | std::uint32_t{b[3]} << 24)
+                : (std::uint32_t{b[0]} << 24 | b[1] << 16 | b[2] << 8 | b[3]);
+    at += 4;
+    if (*n == 0 || at + *n > size) return false;  // CDR strings carry their NUL
+    *text = body + at;
+    at += *n;
+    return true;
+  };
+  const unsigned char* text = nullptr;
+  std::uint32_t n = 0;
+  if (!read_string(&text, &n)) return true;  // server_id
+  if (!read_string(&text, &n)) return true;  // client_id
+  return n - 1 == client_id.size() && std::memcmp(text, client_id.data(), client_id.size()) == 0;
+}
+
+namespace {
+
+// Fast DDS' filter interfaces have public non-virtual destructors; these classes are never
+// deleted through them (delete_content_filter casts back first).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
+
+// "client_id = %0" with %0 an SQL literal ('...', '' for a quote inside).
+class ClientIdFilter final : public fdds::IContentFilter {
+ public:
+  std::string client_id;
+  bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&, const GUID_t&) const override {
+    return ClientIdMatches(payload.data, payload.length, client_id);
+  }
+};
+
+bool UnquoteSql(const std::string& literal, std::string* out) {
+  if (literal.size() < 2 || literal.front() != '\'' || literal.back() != '\'') return false;
+  out->clear();
+  for (std::size_t i = 1; i + 1 < literal.size(); ++i) {
+    if (literal[i] == '\'') {
+      if (i + 2 >= literal.size() || literal[i + 1] != '\'') return false;
+      ++i;
+    }
+    out->push_back(literal[i]);
+  }
+  return true;
+}
+
+class ClientIdFilterFactory final : public fdds::IContentFilterFactory {
+ public:
+  ReturnCode_t create_content_filter(const char*, const char*, const fdds::TopicDataType*, const char* expression,
+                                     const ParameterSeq& parameters, fdds::IContentFilter*& instance) override {
+    // Called with a null expression when only the parameters changed.
+    if (expression != nullptr && std::string(expression) != "client_id = %0") return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    if (parameters.length() != 1) return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    std::string id;
+    if (!UnquoteSql(parameters[0], &id)) return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    auto* filter = instance != nullptr ? static_cast<ClientIdFilter*>(instance) : new ClientIdFilter;
+    filter->client_id = id;
+    instance = filter;
+    return ReturnCode_t::RETCODE_OK;
+  }
+  ReturnCode_t delete_content_filter(const char*, fdds::IContentFilter* instance) override {
+    delete static_cast<ClientIdFilter*>(instance);
+    return ReturnCode_t::RETCODE_OK;
+  }
+};
+
+#pragma GCC diagnostic pop
+
+ClientIdFilterFactory g_client_filter_factory;
+
+}  // namespace
+
 fdds::DomainParticipant* CreateParticipant(int domain, const std::string& name, std::string* why) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
@@ -60,7 +145,11 @@ fdds::DomainParticipant* CreateParticipant(int domain, const std::string& name, 
   }
   qos.name(name);
   fdds::DomainParticipant* p = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos);
-  if (p == nullptr) *why = "cannot create a DDS participant on domain " + std::to_string(domain);
+  if (p == nullptr) {
+    *why = "cannot create a DDS participant on domain " + std::to_string(domain);
+    return nullptr;
+  }
+  p->register_content_filter_factory(kClientFilterClass, &g_client_filter_factory);
   return p;
 }
 

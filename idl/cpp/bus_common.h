@@ -50,6 +50,18 @@ int ResolveDomain(int domain);
 // A participant from the modeshaper participant profile; nullptr and *why on failure.
 eprosima::fastdds::dds::DomainParticipant* CreateParticipant(int domain, const std::string& name,
                                                              std::string* why);
+// The content filter class of the SDK's "only my jobs" filter on job status and result:
+// expression "client_id = %0", parameter 0 an SQL string literal. Equivalent to Fast DDS'
+// default SQL filter on that expression, but it reads client_id straight from the CDR payload
+// instead of building DynamicData per sample (the SQL filter cost ~50-80 us per written sample
+// on the server, where writer-side filtering evaluates it, with exceptions thrown inside).
+// CreateParticipant registers it on every participant, so servers filter writer-side.
+inline constexpr const char* kClientFilterClass = "MODESHAPER_CLIENT_ID";
+
+// Whether the serialized JobStatus / JobResult (both begin job_id, server_id, client_id) in
+// `data` (with its 4-byte encapsulation header) names `client_id`. Undecodable payloads pass.
+bool ClientIdMatches(const unsigned char* data, std::size_t length, const std::string& client_id);
+
 // Registers `type` with the participant (taking ownership) and returns its TypeSupport.
 // Discovery carries no XTypes TypeInformation / TypeObject: Fast DDS 2.9 encodes
 // PID_TYPE_INFORMATION in a form Cyclone DDS 0.10 rejects as invalid, and Cyclone then drops

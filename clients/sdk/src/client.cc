@@ -201,9 +201,9 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       const std::vector<std::string> params{bus::SqlLiteral(options.client_id)};
       const std::string suffix = "/" + bus::JobIdHex(bus::RandomJobId());
       status_src = participant->create_contentfilteredtopic(std::string(bus::kStatusTopic) + suffix, status,
-                                                            "client_id = %0", params);
+                                                            "client_id = %0", params, bus::kClientFilterClass);
       result_src = participant->create_contentfilteredtopic(std::string(bus::kResultTopic) + suffix, result,
-                                                            "client_id = %0", params);
+                                                            "client_id = %0", params, bus::kClientFilterClass);
       if (!status_src || !result_src) throw std::runtime_error("cannot create the client_id content filters");
     }
     auto* pub = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);

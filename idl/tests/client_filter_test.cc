@@ -1,0 +1,58 @@
+// The SDK's client_id content filter (bus_common.h, kClientFilterClass) reads client_id straight
+// from the CDR payload: checked here against samples serialized by the generated type support,
+// in both byte orders' worth of string lengths and with the payloads a writer really produces.
+#include <string>
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+#include <gtest/gtest.h>
+
+#include "bus_common.h"
+#include "modeshaper_busPubSubTypes.h"
+
+namespace {
+
+using eprosima::fastrtps::rtps::SerializedPayload_t;
+using modeshaper::bus::ClientIdMatches;
+
+template <class PubSub, class Sample>
+SerializedPayload_t Serialize(Sample& sample) {
+  PubSub type;
+  SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
+  EXPECT_TRUE(type.serialize(&sample, &payload));
+  return payload;
+}
+
+TEST(ClientIdFilter, MatchesTheStatusOfItsOwnClientOnly) {
+  for (const std::string server : {"", "s", "s1", "srv", "a-longer-server-id"}) {
+    modeshaper::bus::JobStatus s;
+    s.job_id().fill(7);
+    s.server_id(server);
+    s.client_id("client-42");
+    s.stage("running");
+    const SerializedPayload_t p = Serialize<modeshaper::bus::JobStatusPubSubType>(s);
+    EXPECT_TRUE(ClientIdMatches(p.data, p.length, "client-42")) << server;
+    EXPECT_FALSE(ClientIdMatches(p.data, p.length, "client-4")) << server;
+    EXPECT_FALSE(ClientIdMatches(p.data, p.length, "client-421")) << server;
+    EXPECT_FALSE(ClientIdMatches(p.data, p.length, "")) << server;
+  }
+}
+
+TEST(ClientIdFilter, MatchesResultsAndEmptyClientIds) {
+  modeshaper::bus::JobResult r;
+  r.server_id("s1");
+  r.client_id("");
+  r.result_json(std::string(5000, 'x'));
+  const SerializedPayload_t p = Serialize<modeshaper::bus::JobResultPubSubType>(r);
+  EXPECT_TRUE(ClientIdMatches(p.data, p.length, ""));
+  EXPECT_FALSE(ClientIdMatches(p.data, p.length, "c"));
+}
+
+TEST(ClientIdFilter, LetsUndecodablePayloadsThrough) {
+  const unsigned char short_payload[3] = {0, 1, 0};
+  EXPECT_TRUE(ClientIdMatches(short_payload, sizeof short_payload, "c"));
+  unsigned char truncated[24] = {0, 1, 0, 0};  // header, job id, then a length past the end
+  truncated[20] = 200;
+  EXPECT_TRUE(ClientIdMatches(truncated, sizeof truncated, "c"));
+}
+
+}  // namespace
