@@ -111,6 +111,16 @@ def legend_once(fig, axes, ncol=4, order=None):
                             ncol=ncol, frameon=False, borderaxespad=0.2)
 
 
+def legend_above(ax, ncol=4, handles=None, labels=None):
+    """The legend of one panel above it, outside the data, so that it never covers a curve,
+    a bar or a point (the constrained layout makes room for it)."""
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=min(ncol, len(handles)),
+                  frameon=False, borderaxespad=0.2)
+
+
 def chunks(seq, size=MAX_PANELS):
     """Splits per-state panels into figures of at most ``size`` panels."""
     return [seq[i:i + size] for i in range(0, len(seq), size)]

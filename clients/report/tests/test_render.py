@@ -74,7 +74,8 @@ class RendersCommittedFixtures(unittest.TestCase):
 
     def test_realize_compares_target_and_realised_matrix(self):
         out, m = self.render("realize_three_mass")
-        self.assertEqual([f["name"] for f in m["figures"]], ["realize_a_tilde", "realize_eigenvalues"])
+        self.assertEqual([f["name"] for f in m["figures"]], ["realize_a_tilde", "realize_eigenvalues",
+                                                            "realize_design"])
         self.assertIn("realised − target", (Path(out) / "realize_a_tilde.svg").read_text())
         self.assertIn("Physical parameters and gains", (Path(out) / "index.html").read_text())
 

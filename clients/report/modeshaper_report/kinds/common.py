@@ -9,6 +9,9 @@ from modeshaper_report import style
 from modeshaper_report.errors import ReportError
 
 TIME_LABEL = "time t [s]"
+# Vertical event lines (settling times): each its own colour and dash so that the legend tells them apart.
+MARKER_STYLES = [":", "--", "-."]
+MARKER_COLORS = ["#444444", "#e08a00", "#7b3fa0"]
 MAX_STATE_PANELS = 3 * style.MAX_PANELS  # beyond this, evenly spaced states are shown
 
 
@@ -107,6 +110,15 @@ def sinusoid_sum(sinusoids, t):
     return u
 
 
+def sampling_text(block):
+    """" sampled every 0.05 s" for the engine's full-rate last period, else ""."""
+    fp = block.get("final_period")
+    if fp is None or not fp.has("samples"):
+        return ""
+    t = fp.at("samples").at("times").vector()
+    return f", sampled every {float(np.median(np.diff(t))):.3g} s (straight lines between samples)" if len(t) > 1 else ""
+
+
 def settling_text(block):
     st = block.get("settling")
     if st is None:
@@ -135,8 +147,9 @@ def response_figures(outdir, prefix, samples, labels, title, caption, markers=No
         fig, axes = style.new_figure(rows=len(group), sharex=True)
         for ax, i in zip(axes[:, 0], group):
             ax.plot(samples.times, samples.states[i], color=style.RESPONSE, label="simulated response")
-            for t, lab in markers or []:
-                ax.axvline(t, color=style.STEADY, linestyle=":", linewidth=1.2, label=lab)
+            for k, (t, lab) in enumerate(markers or []):
+                ax.axvline(t, color=MARKER_COLORS[k % len(MARKER_COLORS)],
+                           linestyle=MARKER_STYLES[k % len(MARKER_STYLES)], linewidth=1.4, label=lab)
             ax.set_ylabel(labels[i].axis)
         axes[-1, 0].set_xlabel(TIME_LABEL)
         style.legend_once(fig, axes)
@@ -150,7 +163,7 @@ def response_figures(outdir, prefix, samples, labels, title, caption, markers=No
             ax.plot(samples.times, samples.inputs[j], color=style.SERIES[j], label=f"u{j + 1}", linewidth=1.0)
         ax.set_xlabel(TIME_LABEL)
         ax.set_ylabel(f"input u [{inputs_unit}]")
-        ax.legend(loc="upper right", ncol=min(8, samples.inputs.shape[0]))
+        style.legend_above(ax, ncol=min(10, samples.inputs.shape[0]))
         shown = "" if samples.inputs.shape[0] <= len(style.SERIES) else f" (first {len(style.SERIES)})"
         figs.append(style.save(fig, outdir, prefix + "_inputs", "Applied inputs" + shown,
                                "The forcing applied during the simulation."))
@@ -160,18 +173,20 @@ def response_figures(outdir, prefix, samples, labels, title, caption, markers=No
 def comparison_figures(outdir, prefix, labels, window, curves, title, caption):
     """Fig. 21 / 27 style: per state, curves over a window of time.
 
-    ``curves`` is a list of (label, colour, linestyle, fn) where fn(i, t) returns state i's values
-    at times t, or None when that curve does not exist for state i."""
+    ``curves`` is a list of (label, colour, linestyle, fn[, plot keywords]) where fn(i, t) returns
+    state i's values at times t, or None when that curve does not exist for state i. Curves are
+    drawn in order, so a wide translucent curve listed first stays visible under a later one that
+    matches it."""
     t = np.linspace(window[0], window[1], 600)
     figs = []
     groups = style.chunks(shown_states(len(labels)))
     for g, group in enumerate(groups):
         fig, axes = style.new_figure(rows=len(group), sharex=True)
         for ax, i in zip(axes[:, 0], group):
-            for lab, color, ls, fn in curves:
+            for lab, color, ls, fn, *kw in curves:
                 y = fn(i, t)
                 if y is not None:
-                    ax.plot(t, y, color=color, linestyle=ls, label=lab)
+                    ax.plot(t, y, color=color, linestyle=ls, label=lab, **(kw[0] if kw else {}))
             ax.set_ylabel(labels[i].axis)
         axes[-1, 0].set_xlabel(TIME_LABEL)
         axes[-1, 0].set_xlim(window[0], window[1])
@@ -196,15 +211,16 @@ def periodic_reference(period, states):
     return lambda i, t: np.interp(np.mod(t, period), grid, wrapped[i])
 
 
-def eigenvalue_plane(ax, specified=None, achieved=None, phi=None, extra=None):
+def eigenvalue_plane(ax, specified=None, achieved=None, phi=None, extra=None,
+                     labels=("specified", "achieved eig(Ã)")):
     """Fig. 30A: eigenvalues on the complex plane; specified red stars, achieved blue circles,
     the phi limit on the real part as a green vertical line."""
     if achieved is not None and len(achieved):
         ax.plot(achieved.real, achieved.imag, "o", markersize=8, markerfacecolor="none",
-                markeredgecolor=style.ACHIEVED, markeredgewidth=1.6, label="achieved eig(Ã)")
+                markeredgecolor=style.ACHIEVED, markeredgewidth=1.6, label=labels[1])
     if specified is not None and len(specified):
         ax.plot(specified.real, specified.imag, "*", markersize=11, color=style.SPECIFIED,
-                label="specified")
+                label=labels[0])
     for lab, vals, marker, color in extra or []:
         ax.plot(vals.real, vals.imag, marker, color=color, label=lab)
     if phi is not None:
@@ -213,7 +229,7 @@ def eigenvalue_plane(ax, specified=None, achieved=None, phi=None, extra=None):
     ax.axhline(0.0, color="black", linewidth=0.7)
     ax.set_xlabel("Re λ [1/s]")
     ax.set_ylabel("Im λ [rad/s]")
-    ax.legend(loc="best")
+    style.legend_above(ax)
 
 
 def require(cond, node, message):
@@ -257,7 +273,7 @@ def relative_to_first(x, ref=0):
     return np.abs(r), np.angle(r)
 
 
-def amplitude_phase_axes(ax_amp, ax_phase, element_labels, series, ref=0):
+def amplitude_phase_axes(ax_amp, ax_phase, element_labels, series, ref=0, legend=True):
     """Fig. 30B / 34-35: amplitude ratio and relative phase per eigenvector element.
 
     ``series`` is a list of (label, colour, marker, complex vector); each is shown relative to
@@ -278,4 +294,5 @@ def amplitude_phase_axes(ax_amp, ax_phase, element_labels, series, ref=0):
     ax_phase.set_ylabel(f"phase ∠(x_i / x_{name}) [rad]")
     ax_phase.set_ylim(-np.pi * 1.1, np.pi * 1.1)
     ax_phase.axhline(0.0, color="black", linewidth=0.7)
-    ax_amp.legend(loc="best")
+    if legend:
+        style.legend_above(ax_phase)

@@ -47,15 +47,24 @@ def convergence_figure(ctx, history):
     it = np.array([h.integer("iteration") for h in history], dtype=float)
     res = np.array([h.number("residual") for h in history])
     step = np.array([h.number("step") for h in history])
+    method = [h.string("method", "newton") for h in history]
+    lm = np.array([m != "newton" for m in method])
     fig, axes = style.new_figure(rows=1, row_in=3.6)
     ax = axes[0, 0]
     ax.semilogy(it, np.maximum(res, 1e-300), "o-", color=style.RESPONSE, label="max |h| before the step")
     ax.semilogy(it, np.maximum(step, 1e-300), "s--", color=style.DESIRED, label="max |α Δy|")
-    ax.set_xlabel("Newton iteration [1]")
+    if lm.any():
+        ax.semilogy(it[lm], np.maximum(res[lm], 1e-300), "D", markersize=9, markerfacecolor="none",
+                    markeredgecolor=style.SERIES[3], markeredgewidth=1.6, label="Levenberg-Marquardt step")
+    ax.set_xlabel("iteration [1]")
     ax.set_ylabel("residual, step [1]")
-    ax.legend(loc="best")
-    return style.save(fig, ctx.outdir, "factorize_convergence", "Newton iteration on h(y) = 0 (eq. 68)",
-                      "Residual of the dual-domain equations and the step taken per iteration.")
+    style.legend_above(ax)
+    n_lm = int(lm.sum())
+    title = ("Newton iteration on h(y) = 0 (eq. 68)" if not n_lm
+             else "Newton / Levenberg-Marquardt iteration on h(y) = 0 (eq. 68)")
+    return style.save(fig, ctx.outdir, "factorize_convergence", title,
+                      f"Residual of the dual-domain equations and the step taken per iteration; "
+                      f"{len(method) - n_lm} Newton and {n_lm} Levenberg-Marquardt step(s).")
 
 
 def eigenvalue_figure(ctx, targets, computed):
@@ -72,7 +81,7 @@ def eigenvector_figure(ctx, labels, x, targets, h):
         series = [("achieved", style.ACHIEVED, "o", x[:, k])]
         if targets is not None:
             series.insert(0, ("desired", style.SPECIFIED, "*", targets.eigenvectors[:, k]))
-        common.amplitude_phase_axes(row[0], row[1], [lab.name for lab in labels], series)
+        common.amplitude_phase_axes(row[0], row[1], [lab.name for lab in labels], series, legend=k == 0)
         row[0].set_title(f"eigenvector {k + 1}: amplitude", loc="left")
         row[1].set_title(f"eigenvector {k + 1}: phase", loc="left")
     return style.save(fig, ctx.outdir, "factorize_eigenvectors", "Eigenvector elements, desired and achieved",

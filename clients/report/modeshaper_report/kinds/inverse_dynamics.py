@@ -68,9 +68,9 @@ def liftoff_frames(mode):
         swing = y < 0.02 * y.max()
         starts = np.nonzero(swing[1:] & ~swing[:-1])[0] + 1
         if len(starts):
-            frames.append((int(starts[0]), g["name"]))
+            frames.append((int(starts[0]), f"lift-off {g['name']}"))
         elif swing[0]:
-            frames.append((0, g["name"]))
+            frames.append((0, f"{g['name']} in swing from the start"))
     return frames
 
 
@@ -84,16 +84,17 @@ def internal_figures(ctx, mode, times, bw):
     fig, axes = style.new_figure(rows=1, row_in=4.0)
     ax = axes[0, 0]
     for k, (f, name) in enumerate(picks):
-        label = f"t = {times[f]:.2f} s" + (f" (lift-off {name})" if name else "")
+        label = f"t = {times[f]:.2f} s" + (f" ({name})" if name else "")
         ax.plot(joints, axial[f] / bw, "o-", color=style.SERIES[k % len(style.SERIES)], label=label)
     ax.axhline(0.0, color="black", linewidth=0.7)
     ax.set_xlabel("joint along the body, posterior → anterior [1]")
     ax.set_ylabel("axial internal force / body weight [1]")
     ax.set_xticks(joints)
-    ax.legend(loc="best", ncol=2)
+    style.legend_above(ax, ncol=3)
     figs.append(style.save(fig, ctx.outdir, f"inverse_dynamics_internal_{mode.name}",
                            f"Axial internal forces along the body ({mode.name}; Fig. 13)",
-                           "Compression > 0, tension < 0, at the lift-off of each proleg."))
+                           "Compression > 0, tension < 0, at the lift-off of each proleg (the first "
+                           "frame for a proleg already in swing when the recording starts)."))
     fig, axes = style.new_figure(rows=1, row_in=3.6)
     ax = axes[0, 0]
     v = float(np.abs(axial).max() / bw) or 1.0
@@ -119,7 +120,7 @@ def thoracic_figure(ctx, mode, times, bw, joint):
             ax.plot(times, th[key] / bw, color=style.SERIES[k], label=names[key])
     ax.set_xlabel(common.TIME_LABEL)
     ax.set_ylabel(FORCE_LABEL)
-    ax.legend(loc="best")
+    style.legend_above(ax)
     return style.save(fig, ctx.outdir, f"inverse_dynamics_thoracic_{mode.name}",
                       f"Thoracic normal and axial force contribution at joint {joint} ({mode.name}; Fig. 14)",
                       "The boundary condition eq. 13 takes from the ground-reaction data.")
@@ -142,7 +143,7 @@ def correlation_figure(ctx, modes):
         ax.set_xlabel("proleg")
         ax.set_ylabel("correlation ρ, eq. 16 [1]")
         ax.set_title(title, loc="left")
-        ax.legend(loc="lower right")
+        style.legend_above(ax)
     return style.save(fig, ctx.outdir, "inverse_dynamics_correlation",
                       "Computed against measured ground reactions: correlation per proleg",
                       "eq. 16 correlation of each computed reaction with the measured one.")

@@ -93,8 +93,7 @@ def jcomp_figure(outdir, name, configs):
     ax.set_xlim(0.4, len(configs) + 0.6)
     ax.set_xlabel("configuration (formulation / backend)")
     ax.set_ylabel("J_comp (eq. 29) [1]")
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="best")
+    style.legend_above(ax)
     return style.save(fig, outdir, name, "J_comp over the Monte Carlo trials (Fig. 31)",
                       "Box: quartiles; red line: median; whiskers: min and max; crosses: every trial.")
 
@@ -164,10 +163,11 @@ def eigenvalue_figure(outdir, match):
 
 def eigenvector_figure(outdir, match):
     fig, axes = style.new_figure(rows=len(match.targets), cols=2, row_in=3.2)
-    for row, t in zip(axes, match.targets):
+    for k, (row, t) in enumerate(zip(axes, match.targets)):
         common.amplitude_phase_axes(row[0], row[1], t["names"],
                                     [("specified", style.SPECIFIED, "*", t["want"]),
-                                     ("achieved", style.ACHIEVED, "o", t["got"])], ref=match.reference)
+                                     ("achieved", style.ACHIEVED, "o", t["got"])], ref=match.reference,
+                                    legend=k == 0)
         lam = t["target"]
         row[0].set_title(f"λ = {lam.real:.4g} {'+' if lam.imag >= 0 else '−'} {abs(lam.imag):.4g}j: amplitude",
                          loc="left")

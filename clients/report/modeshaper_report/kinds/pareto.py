@@ -32,7 +32,7 @@ def fronts_figure(ctx, fronts):
     ax.plot([], [], "x", color="black", label="bound on J2 not met")
     ax.set_xlabel("J2 = max Re λ over the unspecified eigenvalues [1/s]")
     ax.set_ylabel("J1 = ‖ÃX̃ − X̃Λ̃‖_F (eq. 29) [1]")
-    ax.legend(loc="upper right", ncol=2)
+    style.legend_above(ax, ncol=5)
     return style.save(fig, ctx.outdir, "pareto_fronts", "J1-J2 fronts per actuator set (Figs. 37-38)",
                       "Each point is the best design found with J2 bounded by φ; lines join the non-dominated "
                       "points; open circles are dominated points, crosses missed φ. A larger actuator set "

@@ -2,6 +2,7 @@
 by row, and the association of cross-row constraints."""
 
 import numpy as np
+from matplotlib.patches import Patch
 
 from modeshaper_report import style
 from modeshaper_report.page import Report, Section, Table
@@ -47,11 +48,16 @@ def rows_figure(ctx, shape):
     ax.axhline(shape.delta, color="black", linestyle="--", linewidth=1.2, label=f"δ = {shape.delta} (eq. 113: minimum)")
     ax.set_xticks(idx)
     ax.set_xticklabels([x["state"] for x in rows], rotation=0 if len(rows) <= 12 else 90)
-    ax.bar([], [], color=style.RESPONSE, label="bottleneck row (sets δ)")
-    ax.set_ylim(0, max([x["free"] for x in rows] + [shape.delta, 1]) * 1.45)
+    ax.set_ylim(0, max([x["free"] for x in rows] + [shape.delta, 1]) * 1.15)
     ax.set_xlabel("row of Ã (state)")
     ax.set_ylabel("free parameters [1]")
-    ax.legend(loc="upper right", ncol=2)
+    handles, labels = ax.get_legend_handles_labels()
+    # the "after" bars take one colour per row, so the legend gets one patch per meaning
+    handles = [Patch(color=style.FOURIER) if lab.startswith("free after") else h for h, lab in zip(handles, labels)]
+    if shape.bottleneck:
+        handles.append(Patch(color=style.RESPONSE))
+        labels.append("bottleneck row after association (sets δ)")
+    style.legend_above(ax, ncol=2, handles=handles, labels=labels)
     return style.save(fig, ctx.outdir, "shapeability_rows", "Degree of shapeability row by row (eq. 112-113)",
                       "Red: bottleneck rows that set δ. Kinematic rows are satisfied by the eigenvector "
                       "and not counted.")

@@ -72,7 +72,8 @@ def render_response(ctx, r, prefix, title, labels, ref, period):
                  else "Last full period of the response (no reference in the job, or no --job)")
         sec.figures += common.comparison_figures(
             ctx.outdir, prefix + "_comparison", labels, window, curves, title,
-            f"The last full period, {window[0]:.4g}-{window[1]:.4g} s.")
+            f"The last full period, {window[0]:.4g}-{window[1]:.4g} s" + common.sampling_text(r) + "; "
+            + common.settling_text(r) + ".")
     t = fidelity_table(r, labels)
     if t is not None:
         sec.tables.append(t)

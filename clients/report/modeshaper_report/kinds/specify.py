@@ -87,12 +87,14 @@ def _comparison_figures(ctx, d, labels, per_state, samples, block):
     curves = [("desired (DC removed)", style.DESIRED, "-",
                lambda i, tt: (per_state[i][1].evaluate(tt, d.period) - d.dc[per_state[i][0]])
                if per_state[i] else None),
-              ("Fourier representation", style.FOURIER, "-", d.fourier),
+              # wide and translucent under the response, which matches it once settled
+              ("Fourier representation", style.FOURIER, "-", d.fourier, {"linewidth": 4.0, "alpha": 0.45}),
               ("simulated response", style.RESPONSE, "-", _response_fn(block, samples, d.n))]
     return common.comparison_figures(
         ctx.outdir, "specify_comparison", labels, window, curves,
         "System response compared to the desired response (Fig. 21)",
-        f"The last full period of the simulation, {window[0]:.4g}-{window[1]:.4g} s.")
+        f"The last full period of the simulation, {window[0]:.4g}-{window[1]:.4g} s"
+        + common.sampling_text(block) + "; " + common.settling_text(block) + ".")
 
 
 def _forcing_figure(ctx, d, forcing):
