@@ -212,6 +212,26 @@ TEST(IpoptBackend, DerivativeCheckerFindsNoErrorsOnThePendulum) {
   }
 }
 
+// Trial 16 of the seed-1 strict loose study creeps along the eigenvalue constraint's edge
+// (backtracked steps, slightly infeasible) to max_iter without the crawl rule; with it Ipopt
+// stops early as "crawling" (iteration_limit) and the polish finishes the design.
+TEST(IpoptBackend, CrawlRuleHandsACreepingSolveToThePolish) {
+  OptimizeSpec s = Read(PendulumSpec("[1,2]", "loose", "strict"));
+  auto backend = MakeBackend(BackendKind::kIpopt);
+  const Eigen::VectorXd start = RandomStart(s.problem, 1, 16);
+  const TrialResult crawl = Optimize(s.problem, *backend, s.solver, start, JobContext());
+  EXPECT_EQ(crawl.solve.raw_status, "crawling");
+  EXPECT_EQ(crawl.status, SolveStatus::kIterationLimit);
+  EXPECT_LT(crawl.solve.iterations, 100);
+  EXPECT_GT(crawl.solve.polish_steps, 0);
+  EXPECT_LT(crawl.figures.j_comp, 1e-8);
+  EXPECT_TRUE(crawl.figures.phi_met);
+  s.solver.ipopt.crawl_window = 0;
+  const TrialResult on = Optimize(s.problem, *backend, s.solver, start, JobContext());
+  EXPECT_NE(on.solve.raw_status, "crawling");
+  EXPECT_GT(on.solve.iterations, 4 * crawl.solve.iterations);
+}
+
 // The dense KKT solver is reentrant (MUMPS was not, so Ipopt solves were serialised): a study
 // on 2 threads gives every trial exactly as one thread does.
 TEST(IpoptBackend, ConcurrentTrialsMatchSequentialOnes) {

@@ -3,6 +3,7 @@
 #include <coin/IpTNLP.hpp>
 #include <coin/IpTNLPAdapter.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 
@@ -124,14 +125,23 @@ class NlpAdapter : public Ipopt::TNLP {
   }
 
   bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj, Number inf_pr, Number, Number, Number,
-                             Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Number, Number, Number, Index ls_trials, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
     if (watch_.ShouldStop()) return false;  // false asks Ipopt to stop: the job's cancel flag or deadline
     // Stall rule: feasible, and f has fallen by less than stall_tolerance (relative) over the
     // last stall_iterations iterations. Ipopt's own tests never fire on the flat, degenerate
     // valleys of these problems (relaxed: eigenvector scale; under-actuated: active phi).
-    if (mode != Ipopt::RegularMode || o_.stall_iterations <= 0) return true;
+    if (mode != Ipopt::RegularMode) return true;
+    // Crawl rule: Ipopt creeping along a nonsmooth edge of the eigenvalue constraint (tiny,
+    // backtracked steps, slightly infeasible) until max_iter; the polish finishes such points.
+    crawl_.push_back(ls_trials >= o_.crawl_line_search_trials);
+    const auto w = static_cast<std::size_t>(std::max(o_.crawl_window, 0));
+    if (w > 0 && crawl_.size() >= w && std::count(crawl_.end() - static_cast<std::ptrdiff_t>(w), crawl_.end(), 1) >= o_.crawl_count) {
+      crawling_ = true;
+      return false;
+    }
+    if (o_.stall_iterations <= 0) return true;
     const bool feasible = inf_pr <= o_.constraint_tolerance;
     history_.push_back(feasible ? obj : std::numeric_limits<double>::quiet_NaN());
     const auto k = static_cast<std::size_t>(o_.stall_iterations);
@@ -145,6 +155,7 @@ class NlpAdapter : public Ipopt::TNLP {
     return true;
   }
   bool stalled() const { return stalled_; }
+  bool crawling() const { return crawling_; }
 
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& z_lower() const { return z_l_; }
@@ -164,6 +175,8 @@ class NlpAdapter : public Ipopt::TNLP {
   const IpoptOptions& o_;
   std::vector<double> history_;  // f per regular iteration, NaN when infeasible
   bool stalled_ = false;
+  std::vector<char> crawl_;
+  bool crawling_ = false;
   Eigen::VectorXd x_, z_l_, z_u_, lambda_;
   int iterations_ = 0;
 };
@@ -274,6 +287,10 @@ class IpoptBackend : public Backend {
     if (s == Ipopt::User_Requested_Stop && adapter->stalled() && !watch.ShouldStop()) {
       result->raw_status = "stalled";
       result->status = SolveStatus::kConverged;
+    }
+    if (s == Ipopt::User_Requested_Stop && adapter->crawling() && !watch.ShouldStop()) {
+      result->raw_status = "crawling";
+      result->status = SolveStatus::kIterationLimit;
     }
     result->x = adapter->x().size() == x0.size() ? adapter->x() : x0;
     result->evaluations = adapter->evaluations();

@@ -35,6 +35,12 @@ struct IpoptOptions {
   // and f fell by less than stall_tolerance * |f| over stall_iterations iterations (0: off).
   int stall_iterations = 10;
   double stall_tolerance = 1e-6;
+  // Crawl rule: stop ("crawling", iteration_limit) once crawl_count of the last crawl_window
+  // regular iterations needed >= crawl_line_search_trials backtracks (step <= 2^-7 of Newton's);
+  // the polish then takes the point (0 window: off).
+  int crawl_window = 30;
+  int crawl_count = 24;
+  int crawl_line_search_trials = 8;
   double acceptable_tolerance = 1e-4; // Ipopt `acceptable_tol` (its default 1e-6)
   int acceptable_iterations = 5;      // Ipopt `acceptable_iter` (its default 15)
   int lbfgs_memory = 6;               // Ipopt `limited_memory_max_history`
