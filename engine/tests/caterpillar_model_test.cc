@@ -53,6 +53,31 @@ TEST(CaterpillarModel, ConfigurationRoundTripsThroughJointPositions) {
   EXPECT_LT((ConfigurationFromJoints(PoseOf(m, z).joints) - z).cwiseAbs().maxCoeff(), 1e-14);
 }
 
+// eq. (8): markers of a chain partly below the ground. Unconstrained least squares reproduces the
+// sunken chain exactly; with the constraint every joint stays at y >= ground_height.
+TEST(CaterpillarInverseKinematics, KeepsEveryJointAboveTheGround) {
+  const CaterpillarModel m = ManducaModel();
+  Eigen::Matrix2Xd joints(2, m.LinkCount() + 1);
+  double x = 0;
+  for (int k = 0; k <= m.LinkCount(); ++k) {
+    joints.col(k) << x, -5e-4 + 4e-4 * std::sin(1.3 * k);
+    if (k < m.LinkCount()) x += m.links[static_cast<std::size_t>(k)].length;
+  }
+  const Eigen::VectorXd truth = ConfigurationFromJoints(joints);
+  const Eigen::VectorXd markers = MarkerPositions(m, truth);
+  IkOptions free_options;
+  free_options.ground_constraint = false;
+  const IkFrame free = SolveFrame(m, markers, InitialGuess(m, markers), free_options);
+  ASSERT_EQ(free.status, SolveStatus::kConverged);
+  EXPECT_LT((PoseOf(m, free.z).joints - joints).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT(PoseOf(m, free.z).joints.row(1).minCoeff(), -5e-4);
+  const IkFrame held = SolveFrame(m, markers, InitialGuess(m, markers), IkOptions{});
+  ASSERT_EQ(held.status, SolveStatus::kConverged);
+  EXPECT_GE(PoseOf(m, held.z).joints.row(1).minCoeff(), m.ground_height - 1e-12);
+  EXPECT_GT(held.active_ground, 0);
+  EXPECT_GT(held.rms_residual, free.rms_residual);  // the constraint costs marker fit
+}
+
 // Independent Newton-Euler: forces and moments about each centre from explicit application points.
 TEST(CaterpillarModel, EquilibriumMatrixMatchesExplicitNewtonEuler) {
   const CaterpillarModel m = ManducaModel();

@@ -53,6 +53,27 @@ TEST(CaterpillarRoundTrip, RecoversConfigurationsAndReactionsWithoutNoise) {
   EXPECT_LT(r.dynamic.max_residual, 1e-4);
 }
 
+TEST(CaterpillarRoundTrip, WarmStartsNeedFewerIterationsThanColdStarts) {
+  const CaterpillarModel m = ManducaModel();
+  CrawlOptions o;
+  o.frames = 60;
+  o.marker_noise = 1e-5;
+  const Crawl c = GenerateCrawl(m, o, IdOptions{});
+  const std::vector<IkFrame> warm = SolveTrial(m, c.trial.markers, IkOptions{});
+  int warm_iterations = 0, cold_iterations = 0;
+  for (int f = 1; f < c.trial.Frames(); ++f) {
+    const Eigen::VectorXd t = c.trial.markers.row(f).transpose();
+    const IkFrame cold = SolveFrame(m, t, InitialGuess(m, t), IkOptions{});
+    ASSERT_EQ(cold.status, SolveStatus::kConverged) << f;
+    ASSERT_EQ(warm[static_cast<std::size_t>(f)].status, SolveStatus::kConverged) << f;
+    // Same minimiser either way (the problem is exactly determined and well posed).
+    EXPECT_LT((PoseOf(m, cold.z).joints - PoseOf(m, warm[static_cast<std::size_t>(f)].z).joints).cwiseAbs().maxCoeff(), 1e-9) << f;
+    warm_iterations += warm[static_cast<std::size_t>(f)].iterations;
+    cold_iterations += cold.iterations;
+  }
+  EXPECT_LT(warm_iterations, cold_iterations);
+}
+
 TEST(CaterpillarRoundTrip, InverseKinematicsJointErrorIsWithinTwiceTheMarkerNoise) {
   const double sigma = 5e-5;
   const RoundTrip r = RunCrawl(sigma);

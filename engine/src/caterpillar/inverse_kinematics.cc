@@ -39,6 +39,16 @@ void Constraints(const CaterpillarModel& m, const Eigen::VectorXd& z, const IkOp
   }
 }
 
+// Lifts the whole chain (y_1 moves every joint alike) until no joint is below the ground, so
+// every iterate satisfies eq. 8 exactly. The linearised constraints of a step hold only to first
+// order; without this a step could end below the ground, every later step that restored the
+// constraint raised the marker cost and was rejected, and the frame "converged" infeasible.
+void LiftAboveGround(const CaterpillarModel& m, const IkOptions& o, Eigen::VectorXd* z) {
+  if (!o.ground_constraint) return;
+  const double lowest = PoseOf(m, *z).joints.row(1).minCoeff();
+  if (lowest < m.ground_height) (*z)(1) += m.ground_height - lowest;
+}
+
 }  // namespace
 
 Eigen::VectorXd InitialGuess(const CaterpillarModel& m, const Eigen::VectorXd& markers) {
@@ -77,6 +87,7 @@ IkFrame SolveFrame(const CaterpillarModel& m, const Eigen::VectorXd& markers, co
   const auto nz = static_cast<Eigen::Index>(start.size());
   IkFrame out;
   out.z = start;
+  LiftAboveGround(m, o, &out.z);
   Eigen::VectorXd r = markers - MarkerPositions(m, out.z);
   double cost = r.squaredNorm();
   double mu = 1e-6;
@@ -101,7 +112,8 @@ IkFrame SolveFrame(const CaterpillarModel& m, const Eigen::VectorXd& markers, co
         continue;
       }
       const Eigen::VectorXd dz = step.x.cwiseQuotient(scale);
-      const Eigen::VectorXd trial = out.z + dz;
+      Eigen::VectorXd trial = out.z + dz;
+      LiftAboveGround(m, o, &trial);
       const Eigen::VectorXd rt = markers - MarkerPositions(m, trial);
       const double ct = rt.squaredNorm();
       if (ct <= cost) {
