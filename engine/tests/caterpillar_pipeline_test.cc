@@ -74,6 +74,58 @@ TEST(CaterpillarRoundTrip, WarmStartsNeedFewerIterationsThanColdStarts) {
   EXPECT_LT(warm_iterations, cold_iterations);
 }
 
+// eq. (13)-(14): every frame's solution meets the thesis' conditions.
+TEST(CaterpillarRoundTrip, InverseDynamicsMeetsEveryConditionOfEquationFourteen) {
+  const RoundTrip r = RunCrawl(5e-5);
+  const CaterpillarModel m = ManducaModel();
+  const int n = m.LinkCount();
+  const UnknownLayout lay{n};
+  const double bw = m.BodyWeight();
+  int compression_checks = 0, compression_active = 0;
+  for (int f = 0; f < r.crawl.trial.Frames(); ++f) {
+    const IdFrame& id = r.quasi.frames[static_cast<std::size_t>(f)];
+    ASSERT_EQ(id.status, SolveStatus::kConverged) << f;
+    const std::vector<bool>& stance = r.crawl.trial.stance[static_cast<std::size_t>(f)];
+    Eigen::Vector2d measured = Eigen::Vector2d::Zero();
+    for (std::size_t p = 0; p < m.prolegs.size(); ++p) {
+      const Eigen::Vector2d rp = ProlegReaction(m, id.u, static_cast<int>(p));
+      if (!stance[p]) EXPECT_EQ(rp.norm(), 0.0) << "swing proleg " << p << " frame " << f;
+      else EXPECT_GE(rp.y(), -1e-12 * bw) << "stance proleg " << p << " frame " << f;
+      measured += r.crawl.trial.reactions.row(f).segment<2>(2 * static_cast<Eigen::Index>(p)).transpose();
+    }
+    EXPECT_EQ(id.u(lay.Torque(n)), 0.0) << f;  // T_12 = 0
+    const Eigen::Vector2d fn = BoundaryForce(m, measured, Eigen::Matrix2Xd::Zero(2, n));
+    EXPECT_EQ((id.u.segment<2>(lay.Force(n)) - fn).norm(), 0.0) << f;  // F_12 from eq. 13
+    // Links with no gripping proleg are in axial compression at joints gripped on both sides.
+    for (int k = 1; k <= n; ++k) {
+      bool supported = false;
+      for (std::size_t p = 0; p < m.prolegs.size(); ++p) {
+        if ((m.prolegs[p].joint == k - 1 || m.prolegs[p].joint == k) && stance[p]) supported = true;
+      }
+      if (supported) continue;
+      for (int joint : {k - 1, k}) {
+        if (joint < 1 || joint >= n) continue;
+        bool behind = false, ahead = false;
+        for (std::size_t p = 0; p < m.prolegs.size(); ++p) {
+          if (!stance[p]) continue;
+          behind = behind || m.prolegs[p].joint < joint;
+          ahead = ahead || m.prolegs[p].joint > joint;
+        }
+        if (!(behind && ahead)) continue;
+        ++compression_checks;
+        // Compression of link k itself: the joint force along link k's axis (the reported
+        // `axial` at a joint is resolved on the posterior link, which differs at joint k - 1).
+        const double axial = AxialUnit(PoseOf(m, r.ik[static_cast<std::size_t>(f)].z).angles(k - 1))
+                                 .dot(id.u.segment<2>(lay.Force(joint)));
+        EXPECT_GE(axial, -1e-9 * bw) << "joint " << joint << " frame " << f;
+        compression_active += std::abs(axial) < 1e-9 * bw ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(compression_checks, 0);
+  EXPECT_GT(compression_active, 0);  // the rule binds somewhere, so it is not vacuous
+}
+
 TEST(CaterpillarRoundTrip, InverseKinematicsJointErrorIsWithinTwiceTheMarkerNoise) {
   const double sigma = 5e-5;
   const RoundTrip r = RunCrawl(sigma);
