@@ -5,12 +5,12 @@
 # load, and cleans up. Usage: service/bench/run.sh [service_bench options...]
 #   PLANT_SECONDS      how long the plant stream is recorded (default 10)
 #   MODESHAPER_BUILD   CMake build tree (default build-service), with service_bench and the plant
-#   MODESHAPERD        server binary (default target/release/modeshaperd)
+#   MODESHAPERD        server binary (default $CARGO_TARGET_DIR or target, then release/modeshaperd)
 #   BENCH_WORKERS      server workers (default 2)
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
 BUILD="${MODESHAPER_BUILD:-$ROOT/build-service}"
-SERVER="${MODESHAPERD:-$ROOT/target/release/modeshaperd}"
+SERVER="${MODESHAPERD:-${CARGO_TARGET_DIR:-$ROOT/target}/release/modeshaperd}"
 BENCH="$BUILD/service/service_bench"
 PLANT="$BUILD/service/plant/modeshaper-plant"
 for f in "$SERVER" "$BENCH" "$PLANT"; do
@@ -21,8 +21,9 @@ export MODESHAPER_DDS_DOMAIN="${MODESHAPER_DDS_DOMAIN:-$((200 + $$ % 30))}"
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  # Bounded: after a benchmark modeshaperd has been seen not to exit on SIGTERM (a known
-  # limit, docs/service.md); it is reported and killed after 20 s.
+  # Bounded: modeshaperd used to hang on SIGTERM after long runs (Fast DDS participant
+  # deletion; it now exits at most 5 s after its drain, docs/service.md); should it still not
+  # exit, it is reported and killed after 20 s.
   for _ in $(seq 100); do
     alive=0
     for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <shared_mutex>
 #include <string>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -89,6 +90,10 @@ struct msb_server {
   fdds::DataWriter* result_writer = nullptr;
   fdds::DataWriter* info_writer = nullptr;
   std::mutex info_mu;  // ServerInfo samples are assembled from several host threads
+  // Publishes hold it shared; msb_server_stop exclusively, so that no write runs into a
+  // writer being deleted.
+  std::shared_mutex entities_mu;
+  bool deleted = false;
 
   class RequestListener : public fdds::DataReaderListener {
    public:
@@ -229,6 +234,8 @@ msb_server* msb_server_new(const msb_server_config* config, char* error, std::si
 }
 
 int msb_server_publish_status(msb_server* s, const msb_status* st) {
+  std::shared_lock<std::shared_mutex> alive(s->entities_mu);
+  if (s->deleted) return -1;
   modeshaper::bus::JobStatus m;
   SetId(&m.job_id(), st->job_id);
   m.server_id(s->server_id);
@@ -242,6 +249,8 @@ int msb_server_publish_status(msb_server* s, const msb_status* st) {
 }
 
 int msb_server_publish_result(msb_server* s, const msb_result* r) {
+  std::shared_lock<std::shared_mutex> alive(s->entities_mu);
+  if (s->deleted) return -1;
   modeshaper::bus::JobResult m;
   SetId(&m.job_id(), r->job_id);
   m.server_id(s->server_id);
@@ -260,6 +269,8 @@ int msb_server_publish_result(msb_server* s, const msb_result* r) {
 }
 
 int msb_server_publish_info(msb_server* s, const msb_server_info* in) {
+  std::shared_lock<std::shared_mutex> alive(s->entities_mu);
+  if (s->deleted) return -1;
   std::lock_guard<std::mutex> lock(s->info_mu);
   modeshaper::bus::ServerInfo m;
   m.server_id(s->server_id);
@@ -277,9 +288,12 @@ int msb_server_publish_info(msb_server* s, const msb_server_info* in) {
 
 int msb_server_matched_clients(msb_server* s) { return s->matched.load(); }
 
-void msb_server_free(msb_server* s) {
+void msb_server_stop(msb_server* s) {
   if (s == nullptr) return;
   s->stopping = true;
+  std::unique_lock<std::shared_mutex> lock(s->entities_mu);
+  if (s->deleted) return;
+  s->deleted = true;
   // Detach the listeners first so that no callback runs into a host that is going away.
   if (s->request_reader) s->request_reader->set_listener(nullptr);
   if (s->control_reader) s->control_reader->set_listener(nullptr);
@@ -289,6 +303,12 @@ void msb_server_free(msb_server* s) {
     s->info_writer->dispose(&key, fdds::HANDLE_NIL);
   }
   modeshaper::bus::DeleteParticipant(s->participant);
+  s->participant = nullptr;
+}
+
+void msb_server_free(msb_server* s) {
+  if (s == nullptr) return;
+  msb_server_stop(s);
   delete s;
 }
 

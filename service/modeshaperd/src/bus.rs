@@ -93,6 +93,7 @@ mod ffi {
         pub fn msb_server_publish_status(server: *mut Server, status: *const Status) -> c_int;
         pub fn msb_server_publish_result(server: *mut Server, result: *const JobResult) -> c_int;
         pub fn msb_server_publish_info(server: *mut Server, info: *const ServerInfo) -> c_int;
+        pub fn msb_server_stop(server: *mut Server);
         pub fn msb_server_free(server: *mut Server);
     }
 }
@@ -320,6 +321,14 @@ impl Bus {
             max_request_bytes: info.max_request_bytes,
         };
         unsafe { ffi::msb_server_publish_info(self.raw.as_ptr(), &raw) == 0 }
+    }
+}
+
+impl Bus {
+    /// Detaches the listeners and deletes the DDS entities; later publishes fail (return false).
+    /// Waits for publishes in progress. Safe to call from any thread, more than once.
+    pub fn stop(&self) {
+        unsafe { ffi::msb_server_stop(self.raw.as_ptr()) }
     }
 }
 

@@ -55,6 +55,14 @@ pub struct Flags {
     /// finished results published again after a restart (most recent first)
     #[arg(long, env = "MODESHAPERD_REPUBLISH_LIMIT")]
     pub republish_limit: Option<u64>,
+    /// job store durability: "normal" (survives a kill -9 of the server; an OS crash or power
+    /// loss may cost the last commits) or "full" (an fsync per commit: survives power loss)
+    #[arg(long, env = "MODESHAPERD_STORE_SYNCHRONOUS")]
+    pub store_synchronous: Option<String>,
+    /// a job's queued / running status is published only once it is this old, milliseconds;
+    /// a job that ends sooner publishes only its final status (0: publish every state at once)
+    #[arg(long, env = "MODESHAPERD_STATUS_DELAY_MS")]
+    pub status_delay_ms: Option<f64>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -74,6 +82,8 @@ pub struct File {
     pub log: Option<String>,
     pub shutdown_grace_s: Option<f64>,
     pub republish_limit: Option<u64>,
+    pub store_synchronous: Option<String>,
+    pub status_delay_ms: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,6 +108,9 @@ pub struct Config {
     pub log: String,
     pub shutdown_grace_s: f64,
     pub republish_limit: u64,
+    /// SQLite `synchronous` of the job store: false = NORMAL, true = FULL.
+    pub store_full_sync: bool,
+    pub status_delay_s: f64,
 }
 
 pub const DEFAULT_QUEUE_CAPACITY: u32 = 4096;
@@ -107,6 +120,7 @@ pub const DEFAULT_PROGRESS_HZ: f64 = 4.0;
 pub const DEFAULT_HTTP: &str = "127.0.0.1:9464";
 pub const DEFAULT_SHUTDOWN_GRACE_S: f64 = 10.0;
 pub const DEFAULT_REPUBLISH_LIMIT: u64 = 10_000;
+pub const DEFAULT_STATUS_DELAY_MS: f64 = 5.0;
 
 fn default_server_id() -> String {
     let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
@@ -189,6 +203,15 @@ impl Config {
         if !(shutdown_grace_s >= 0.0 && shutdown_grace_s.is_finite()) {
             return Err(bad("shutdown_grace_s", shutdown_grace_s, "must be >= 0"));
         }
+        let store_full_sync = match f.store_synchronous.or(file.store_synchronous).as_deref().unwrap_or("normal") {
+            "normal" => false,
+            "full" => true,
+            other => return Err(bad("store_synchronous", other, "must be 'normal' or 'full'")),
+        };
+        let status_delay_ms = f.status_delay_ms.or(file.status_delay_ms).unwrap_or(DEFAULT_STATUS_DELAY_MS);
+        if !(0.0..=60_000.0).contains(&status_delay_ms) {
+            return Err(bad("status_delay_ms", status_delay_ms, "must be in 0..=60000"));
+        }
         Ok(Config {
             server_id,
             domain,
@@ -204,6 +227,8 @@ impl Config {
             log: f.log.or(file.log).unwrap_or_else(|| "info".into()),
             shutdown_grace_s,
             republish_limit: f.republish_limit.or(file.republish_limit).unwrap_or(DEFAULT_REPUBLISH_LIMIT),
+            store_full_sync,
+            status_delay_s: status_delay_ms / 1e3,
         })
     }
 }
@@ -234,6 +259,8 @@ mod tests {
             (Flags { http: Some("nowhere".into()), ..Flags::default() }, "http = nowhere"),
             (Flags { log_format: Some("xml".into()), ..Flags::default() }, "log_format = xml"),
             (Flags { domain: Some(900), ..Flags::default() }, "domain = 900"),
+            (Flags { store_synchronous: Some("off".into()), ..Flags::default() }, "store_synchronous = off"),
+            (Flags { status_delay_ms: Some(-1.0), ..Flags::default() }, "status_delay_ms = -1"),
         ];
         for (flags, want) in cases {
             let err = Config::resolve(flags, File::default()).unwrap_err();

@@ -31,5 +31,8 @@ pub fn run(flags: config::Flags) -> Result<(), String> {
         .enable_all()
         .build()
         .map_err(|e| format!("tokio: {e}"))?;
-    runtime.block_on(server::run(cfg))
+    let outcome = runtime.block_on(server::run(cfg));
+    // Blocking tasks still running (a republish after restart, say) do not hold the exit up.
+    runtime.shutdown_timeout(std::time::Duration::from_secs(2));
+    outcome
 }

@@ -1,16 +1,21 @@
 //! The design server: admission, the worker pool, cancellation, time limits, recovery after a
 //! restart and graceful shutdown, wired to the bus and the job store.
 //!
-//! A request flows: bus listener -> `admit` (cheap checks, then the store decides new /
-//! resubmitted / conflicting) -> queue -> a worker on a blocking thread runs the engine ->
-//! the reply is committed to the store, then published.
-use std::collections::{HashMap, HashSet};
+//! A request flows: bus listener -> `admit` on the runtime (cheap checks) -> the store thread
+//! decides new / resubmitted / conflicting in a group commit and, once committed, puts a new
+//! job straight on the work queue -> one of `workers` engine threads runs it -> the reply is
+//! committed to the store (group commit again), then published.
+//!
+//! Statuses: a job's queued / running state is published by the status ticker once the job
+//! is `status_delay` old, so a job that ends sooner costs one result and one final status
+//! sample, not four. The ticker also enforces the per-job time limits.
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering::Relaxed, Ordering::SeqCst};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use modeshaper_engine::CancelToken;
-use tokio::sync::{mpsc, Semaphore};
+use tokio::sync::mpsc;
 
 use crate::bus::{Bus, Inbound, Reply, Request, SampleIdentity, ServerInfo, State};
 use crate::config::Config;
@@ -23,6 +28,9 @@ const STOP_NONE: u8 = 0;
 const STOP_CLIENT: u8 = 1;
 const STOP_TIMEOUT: u8 = 2;
 const STOP_SHUTDOWN: u8 = 3;
+/// The store refused the admission (the id was taken): the job that started meanwhile is
+/// dropped without an answer of its own; the store's answer goes out instead.
+const STOP_REFUSED: u8 = 4;
 
 /// A job admitted and not yet answered.
 struct Active {
@@ -33,6 +41,52 @@ struct Active {
     stop: Arc<AtomicU8>,
     identity: SampleIdentity,
     arrived: Instant,
+    /// When a worker took it, and its time limit, seconds.
+    started: Option<Instant>,
+    limit_s: f64,
+    /// The state last published as a status (`State as u8`, 0 = none yet).
+    announced: Arc<AtomicU8>,
+}
+
+impl Active {
+    fn new(spec_hash: String, client_id: String, identity: SampleIdentity) -> Active {
+        Active {
+            spec_hash,
+            client_id,
+            state: State::Queued,
+            cancel: Arc::new(CancelToken::new()),
+            stop: Arc::new(AtomicU8::new(STOP_NONE)),
+            identity,
+            arrived: Instant::now(),
+            started: None,
+            limit_s: f64::INFINITY,
+            announced: Arc::new(AtomicU8::new(0)),
+        }
+    }
+}
+
+/// A reply committed to the store, waiting for the publisher thread.
+struct Committed {
+    id: JobId,
+    client_id: String,
+    reply: Reply,
+    identity: SampleIdentity,
+    arrived: Instant,
+}
+
+/// Committed replies: one publisher thread drains them (all that are there per wake-up), so
+/// that engine threads never wait for commits and a group commit costs one wake-up.
+#[derive(Default)]
+struct PublishQueue {
+    replies: Mutex<VecDeque<Committed>>,
+    ready: Condvar,
+}
+
+/// Admitted jobs waiting for an engine thread.
+#[derive(Default)]
+struct WorkQueue {
+    jobs: Mutex<VecDeque<Queued>>,
+    ready: Condvar,
 }
 
 struct Queued {
@@ -49,7 +103,9 @@ pub struct Shared {
     kinds: HashSet<String>,
     kinds_csv: String,
     active: Mutex<HashMap<JobId, Active>>,
-    queue: mpsc::UnboundedSender<Queued>,
+    work: WorkQueue,
+    publish: PublishQueue,
+    rt: tokio::runtime::Handle,
     accepting: AtomicBool,
     info_dirty: AtomicBool,
 }
@@ -129,17 +185,54 @@ impl Shared {
         self.bus.publish_result(&req.job_id, &req.client_id, reply, true, req.identity);
     }
 
-    fn enqueue(&self, id: JobId, active: Active, job_json: String, deadline_s: f64) {
+    /// `active` is already in the active map (and counted as queued).
+    fn enqueue(&self, id: JobId, client_id: &str, announced: &AtomicU8, job_json: String, deadline_s: f64) {
         let busy_workers = self.metrics.running.load(Relaxed) >= self.cfg.workers as u64;
-        let client_id = active.client_id.clone();
-        self.active.lock().unwrap().insert(id, active);
-        self.metrics.queued.fetch_add(1, SeqCst);
-        // Only a job that must wait hears "queued": a free worker answers with "running" at once.
-        if busy_workers {
-            self.bus.publish_status(&id, &client_id, State::Queued, 0.0, "queued", "");
+        // Without a status delay, only a job that must wait hears "queued": a free worker
+        // answers with "running" at once.
+        if self.cfg.status_delay_s == 0.0 && busy_workers {
+            announced.store(State::Queued as u8, SeqCst);
+            self.bus.publish_status(&id, client_id, State::Queued, 0.0, "queued", "");
         }
         self.info_dirty.store(true, Relaxed);
-        let _ = self.queue.send(Queued { id, job_json, deadline_s });
+        self.work.jobs.lock().unwrap().push_back(Queued { id, job_json, deadline_s });
+        self.work.ready.notify_one();
+    }
+
+    /// Drops a job queued before the store refused its admission (if it is still this one).
+    fn withdraw(&self, id: &JobId, token: &Arc<CancelToken>) {
+        let mut active = self.active.lock().unwrap();
+        let ours = active.get(id).is_some_and(|a| Arc::ptr_eq(&a.cancel, token));
+        if !ours {
+            return;
+        }
+        let a = active.remove(id).unwrap();
+        a.stop.store(STOP_REFUSED, SeqCst);
+        a.cancel.cancel();
+        if a.state == State::Queued {
+            // The worker that dequeues it finds it gone and skips it (as for a cancel).
+            self.metrics.queued.fetch_sub(1, SeqCst);
+        }
+    }
+
+    /// Answers a request the store did not take as a new job (runs on the runtime).
+    fn answer_admission(&self, req: &Request, spec_hash: &str, outcome: Result<Admission, String>) {
+        match outcome {
+            Ok(Admission::Inserted) => {}
+            Ok(Admission::NotInserted) => self.reject(
+                req,
+                Reply::rejected("busy", "", format!("the queue is full ({} jobs); retry later or on another server", self.cfg.queue_capacity)),
+            ),
+            Ok(Admission::Existing(job)) if job.spec_hash != spec_hash => self.conflict(req),
+            Ok(Admission::Existing(job)) if job.state.is_final() => self.answer_from_store(req, &job),
+            Ok(Admission::Existing(job)) => {
+                self.bus.publish_status(&req.job_id, &req.client_id, job.state, 0.0, job.state.name(), "");
+            }
+            Err(e) => {
+                tracing::error!(job = %req.job_id, error = %e, "job store");
+                self.reject(req, Reply::rejected("internal", "", format!("job store: {e}")));
+            }
+        }
     }
 }
 
@@ -154,8 +247,10 @@ fn admit(shared: &Arc<Shared>, req: Request) {
         Ok(c) => c,
         Err(reply) => return shared.reject(&req, reply),
     };
+    let room;
+    let cancel_token;
     {
-        let active = shared.active.lock().unwrap();
+        let mut active = shared.active.lock().unwrap();
         if let Some(a) = active.get(&req.job_id) {
             let (same, state, client) = (a.spec_hash == checked.spec_hash, a.state, a.client_id.clone());
             drop(active);
@@ -166,46 +261,51 @@ fn admit(shared: &Arc<Shared>, req: Request) {
             }
             return;
         }
-    }
-    let room = shared.metrics.queued.load(SeqCst) < shared.cfg.queue_capacity as u64;
-    let shared = shared.clone();
-    tokio::spawn(async move {
-        let new_job = NewJob {
-            job_id: req.job_id,
-            spec_hash: checked.spec_hash.clone(),
-            client_id: req.client_id.clone(),
-            kind: checked.kind,
-            job_json: checked.job_json.clone(),
-            deadline_s: req.deadline_s,
-        };
-        match shared.store.admit(new_job, room).await {
-            Ok(Admission::Inserted) => {
-                let active = Active {
-                    spec_hash: checked.spec_hash,
-                    client_id: req.client_id.clone(),
-                    state: State::Queued,
-                    cancel: Arc::new(CancelToken::new()),
-                    stop: Arc::new(AtomicU8::new(STOP_NONE)),
-                    identity: req.identity,
-                    arrived: Instant::now(),
-                };
-                shared.enqueue(req.job_id, active, checked.job_json, req.deadline_s);
-            }
-            Ok(Admission::NotInserted) => shared.reject(
-                &req,
-                Reply::rejected("busy", "", format!("the queue is full ({} jobs); retry later or on another server", shared.cfg.queue_capacity)),
-            ),
-            Ok(Admission::Existing(job)) if job.spec_hash != checked.spec_hash => shared.conflict(&req),
-            Ok(Admission::Existing(job)) if job.state.is_final() => shared.answer_from_store(&req, &job),
-            Ok(Admission::Existing(job)) => {
-                shared.bus.publish_status(&req.job_id, &req.client_id, job.state, 0.0, job.state.name(), "");
-            }
-            Err(e) => {
-                tracing::error!(job = %req.job_id, error = %e, "job store");
-                shared.reject(&req, Reply::rejected("internal", "", format!("job store: {e}")));
-            }
+        room = shared.metrics.queued.load(SeqCst) < shared.cfg.queue_capacity as u64;
+        // With room, the job is queued at once, while the store decides (in parallel) whether
+        // the id is new: a reply is recorded and published only for a job the store admitted,
+        // after the commit that holds both the admission and the reply (store.rs, `open`).
+        let a = Active::new(checked.spec_hash.clone(), req.client_id.clone(), req.identity);
+        cancel_token = a.cancel.clone();
+        if room {
+            active.insert(req.job_id, a);
+            shared.metrics.queued.fetch_add(1, SeqCst);
         }
-    });
+    }
+    let new_job = NewJob {
+        job_id: req.job_id,
+        spec_hash: checked.spec_hash.clone(),
+        client_id: req.client_id.clone(),
+        kind: checked.kind,
+        job_json: if room { checked.job_json.clone() } else { String::new() },
+        deadline_s: req.deadline_s,
+    };
+    let (id, deadline_s, client_id) = (req.job_id, req.deadline_s, req.client_id.clone());
+    let s = shared.clone();
+    let spec_hash = checked.spec_hash;
+    // Runs on the store thread after the commit: quick unless refused (then answered on the
+    // runtime).
+    shared.store.admit_then(
+        new_job,
+        room,
+        Box::new(move |outcome| {
+            if matches!(outcome, Ok(Admission::Inserted)) {
+                return;
+            }
+            if room {
+                s.withdraw(&id, &cancel_token);
+            }
+            let s2 = s.clone();
+            s.rt.spawn(async move { s2.answer_admission(&req, &spec_hash, outcome) });
+        }),
+    );
+    // Sent to the store first: its Admit precedes this job's Finish.
+    if room {
+        let announced = shared.active.lock().unwrap().get(&id).map(|a| a.announced.clone());
+        if let Some(announced) = announced {
+            shared.enqueue(id, &client_id, &announced, checked.job_json, deadline_s);
+        }
+    }
 }
 
 fn cancel(shared: &Arc<Shared>, id: JobId, client_id: &str) {
@@ -231,58 +331,91 @@ fn cancel(shared: &Arc<Shared>, id: JobId, client_id: &str) {
             wall_time_s: a.arrived.elapsed().as_secs_f64(),
         };
         let shared = shared.clone();
-        tokio::task::spawn_blocking(move || finish(&shared, id, &a.client_id, reply, a.identity, a.arrived));
+        finish(&shared, id, &a.client_id, reply, a.identity, a.arrived);
     }
 }
 
 /// Commits the reply, then publishes it: what a client hears is always in the store.
-fn finish(shared: &Shared, id: JobId, client_id: &str, reply: Reply, identity: SampleIdentity, arrived: Instant) {
-    if let Err(e) = shared.store.finish_blocking(id, reply.clone()) {
-        tracing::error!(job = %id, error = %e, "job store: result not recorded");
-    }
-    shared.bus.publish_result(&id, client_id, &reply, false, identity);
-    shared.bus.publish_status(&id, client_id, reply.state, 1.0, "", &reply.error_message);
-    shared.metrics.finished(reply.state);
-    shared.metrics.observe_latency(arrived.elapsed().as_secs_f64());
-    shared.info_dirty.store(true, Relaxed);
+fn finish(shared: &Arc<Shared>, id: JobId, client_id: &str, reply: Reply, identity: SampleIdentity, arrived: Instant) {
+    let s = shared.clone();
+    let client_id = client_id.to_string();
+    shared.store.finish_then(
+        id,
+        reply.clone(),
+        Box::new(move |recorded| {
+            match recorded {
+                Ok(true) => {}
+                Ok(false) => {
+                    // Its admission was refused meanwhile (the id was taken): the store's
+                    // answer went out instead.
+                    tracing::debug!(job = %id, "not admitted; reply dropped");
+                    return;
+                }
+                Err(e) => tracing::error!(job = %id, error = %e, "job store: result not recorded"),
+            }
+            s.publish.replies.lock().unwrap().push_back(Committed { id, client_id, reply, identity, arrived });
+            s.publish.ready.notify_one();
+        }),
+    );
 }
 
-/// Runs one job on the calling (blocking) thread.
-fn work(shared: &Arc<Shared>, rt: &tokio::runtime::Handle, q: Queued) {
-    let (cancel, stop, client_id, identity, arrived) = {
+fn publisher_loop(shared: Arc<Shared>) {
+    loop {
+        let batch: Vec<Committed> = {
+            let mut replies = shared.publish.replies.lock().unwrap();
+            while replies.is_empty() {
+                replies = shared.publish.ready.wait(replies).unwrap();
+            }
+            replies.drain(..).collect()
+        };
+        for c in batch {
+            shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
+            shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
+            shared.metrics.finished(c.reply.state);
+            shared.metrics.observe_latency(c.arrived.elapsed().as_secs_f64());
+        }
+        shared.info_dirty.store(true, Relaxed);
+    }
+}
+
+/// Runs one job on the calling (engine worker) thread.
+fn work(shared: &Arc<Shared>, q: Queued) {
+    let limit = if q.deadline_s > 0.0 { q.deadline_s.min(shared.cfg.max_job_seconds) } else { shared.cfg.max_job_seconds };
+    let (cancel, stop, client_id, identity, arrived, announced) = {
         let mut active = shared.active.lock().unwrap();
         let Some(a) = active.get_mut(&q.id) else { return }; // cancelled while queued
+        if a.stop.load(SeqCst) == STOP_SHUTDOWN {
+            return; // stays queued in the store and runs after the restart
+        }
         a.state = State::Running;
-        (a.cancel.clone(), a.stop.clone(), a.client_id.clone(), a.identity, a.arrived)
+        a.started = Some(Instant::now());
+        a.limit_s = limit;
+        (a.cancel.clone(), a.stop.clone(), a.client_id.clone(), a.identity, a.arrived, a.announced.clone())
     };
     shared.metrics.queued.fetch_sub(1, SeqCst);
     shared.metrics.running.fetch_add(1, SeqCst);
-    shared.store.set_state(q.id, State::Running);
-    shared.bus.publish_status(&q.id, &client_id, State::Running, 0.0, "started", "");
+    if shared.cfg.status_delay_s == 0.0 {
+        shared.store.set_state(q.id, State::Running);
+        announced.store(State::Running as u8, SeqCst);
+        shared.bus.publish_status(&q.id, &client_id, State::Running, 0.0, "started", "");
+    }
     shared.info_dirty.store(true, Relaxed);
 
-    let limit = if q.deadline_s > 0.0 { q.deadline_s.min(shared.cfg.max_job_seconds) } else { shared.cfg.max_job_seconds };
-    let timer = {
-        let (cancel, stop) = (cancel.clone(), stop.clone());
-        rt.spawn(async move {
-            tokio::time::sleep(Duration::from_secs_f64(limit)).await;
-            if stop.compare_exchange(STOP_NONE, STOP_TIMEOUT, SeqCst, SeqCst).is_ok() {
-                cancel.cancel();
-            }
-        })
-    };
     let min_gap = Duration::from_secs_f64(1.0 / shared.cfg.progress_hz);
     let mut last = Instant::now();
     let mut progress = |fraction: f64, stage: &str| {
-        if last.elapsed() >= min_gap {
+        // Progress only after "running" was announced (the ticker does that at status_delay).
+        if last.elapsed() >= min_gap && announced.load(Relaxed) == State::Running as u8 {
             last = Instant::now();
             shared.bus.publish_status(&q.id, &client_id, State::Running, fraction.clamp(0.0, 1.0), stage, "");
         }
     };
     let result = modeshaper_engine::run_job(&q.job_json, Some(&mut progress), Some(&cancel));
-    timer.abort();
     shared.metrics.running.fetch_sub(1, SeqCst);
 
+    if stop.load(SeqCst) == STOP_REFUSED {
+        return; // withdrawn: the store's answer was published instead
+    }
     if stop.load(SeqCst) == STOP_SHUTDOWN {
         // Not an answer: the job stays queued in the store and runs again after the restart.
         shared.store.set_state(q.id, State::Queued);
@@ -291,37 +424,80 @@ fn work(shared: &Arc<Shared>, rt: &tokio::runtime::Handle, q: Queued) {
         return;
     }
     let reply = job::reply_from_engine(result, stop.load(SeqCst) == STOP_TIMEOUT, arrived.elapsed().as_secs_f64());
-    shared.active.lock().unwrap().remove(&q.id);
+    // Removed before the final status is published: the ticker (which publishes under the
+    // same lock) can no longer announce an earlier state after it.
+    {
+        let mut active = shared.active.lock().unwrap();
+        if active.get(&q.id).is_some_and(|a| Arc::ptr_eq(&a.cancel, &cancel)) {
+            active.remove(&q.id);
+        }
+    }
     tracing::debug!(job = %q.id, state = reply.state.name(), seconds = reply.wall_time_s, "finished");
     finish(shared, q.id, &client_id, reply, identity, arrived);
 }
 
-async fn dispatch(shared: Arc<Shared>, mut queue: mpsc::UnboundedReceiver<Queued>) {
-    let workers = Arc::new(Semaphore::new(shared.cfg.workers as usize));
-    let rt = tokio::runtime::Handle::current();
-    while let Some(q) = queue.recv().await {
-        let permit = workers.clone().acquire_owned().await.expect("the semaphore is never closed");
-        let (shared, rt) = (shared.clone(), rt.clone());
-        tokio::task::spawn_blocking(move || {
-            work(&shared, &rt, q);
-            drop(permit);
-        });
+fn worker_loop(shared: Arc<Shared>) {
+    loop {
+        let q = {
+            let mut jobs = shared.work.jobs.lock().unwrap();
+            loop {
+                if let Some(q) = jobs.pop_front() {
+                    break q;
+                }
+                jobs = shared.work.ready.wait(jobs).unwrap();
+            }
+        };
+        work(&shared, q);
+    }
+}
+
+/// Announces the queued / running state of jobs older than status_delay (each state once) and
+/// cancels jobs past their time limit. Publishes while holding the active map's lock, so that
+/// nothing it says can follow a job's final status (the worker removes the job first).
+async fn status_ticker(shared: Arc<Shared>) {
+    let delay = shared.cfg.status_delay_s;
+    let period = if delay > 0.0 { (delay / 2.0).clamp(0.001, 0.05) } else { 0.05 };
+    let mut tick = tokio::time::interval(Duration::from_secs_f64(period));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let delay = Duration::from_secs_f64(delay);
+    loop {
+        tick.tick().await;
+        let active = shared.active.lock().unwrap();
+        if active.is_empty() {
+            continue;
+        }
+        let now = Instant::now();
+        for (id, a) in active.iter() {
+            if let Some(t0) = a.started {
+                if now.duration_since(t0).as_secs_f64() >= a.limit_s
+                    && a.stop.compare_exchange(STOP_NONE, STOP_TIMEOUT, SeqCst, SeqCst).is_ok()
+                {
+                    a.cancel.cancel();
+                }
+            }
+            if delay.is_zero() || now.duration_since(a.arrived) < delay {
+                continue;
+            }
+            let (want, prev) = (a.state as u8, a.announced.load(SeqCst));
+            if prev != want && a.announced.compare_exchange(prev, want, SeqCst, SeqCst).is_ok() {
+                let stage = if a.state == State::Running { "started" } else { "queued" };
+                shared.bus.publish_status(id, &a.client_id, a.state, 0.0, stage, "");
+                if a.state == State::Running {
+                    shared.store.set_state(*id, State::Running);
+                }
+            }
+        }
     }
 }
 
 fn recover(shared: &Arc<Shared>, recovery: Recovery) {
     let (requeued, republished) = (recovery.unfinished.len(), recovery.finished.len());
     for job in recovery.unfinished {
-        let active = Active {
-            spec_hash: job.spec_hash,
-            client_id: job.client_id,
-            state: State::Queued,
-            cancel: Arc::new(CancelToken::new()),
-            stop: Arc::new(AtomicU8::new(STOP_NONE)),
-            identity: SampleIdentity::NONE,
-            arrived: Instant::now(),
-        };
-        shared.enqueue(job.job_id, active, job.job_json, job.deadline_s);
+        let active = Active::new(job.spec_hash, job.client_id.clone(), SampleIdentity::NONE);
+        let announced = active.announced.clone();
+        shared.active.lock().unwrap().insert(job.job_id, active);
+        shared.metrics.queued.fetch_add(1, SeqCst);
+        shared.enqueue(job.job_id, &job.client_id, &announced, job.job_json, job.deadline_s);
     }
     let s = shared.clone();
     tokio::task::spawn_blocking(move || {
@@ -387,9 +563,17 @@ async fn drain(shared: &Arc<Shared>) {
     }
 }
 
+/// Leaves at once, without running destructors (the store is flushed by then).
+pub fn hard_exit(code: i32) -> ! {
+    extern "C" {
+        fn _exit(code: i32) -> !;
+    }
+    unsafe { _exit(code) }
+}
+
 /// Runs the server until SIGTERM or SIGINT.
 pub async fn run(cfg: Config) -> Result<(), String> {
-    let (store, recovery) = Store::open(&cfg.store, cfg.republish_limit as usize)?;
+    let (store, recovery) = Store::open(&cfg.store, cfg.republish_limit as usize, cfg.store_full_sync)?;
     let (inbound_tx, mut inbound) = mpsc::unbounded_channel();
     let bus = Bus::open(cfg.domain, &cfg.server_id, cfg.dds_profiles.as_ref().and_then(|p| p.to_str()), inbound_tx)
         .map_err(|e| format!("dds: {e}"))?;
@@ -398,7 +582,6 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         None => None,
     };
     let kinds = engine_kinds();
-    let (queue_tx, queue_rx) = mpsc::unbounded_channel();
     let shared = Arc::new(Shared {
         kinds_csv: kinds.join(","),
         kinds: kinds.into_iter().collect(),
@@ -407,7 +590,9 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         store,
         metrics: Metrics::default(),
         active: Mutex::new(HashMap::new()),
-        queue: queue_tx,
+        work: WorkQueue::default(),
+        publish: PublishQueue::default(),
+        rt: tokio::runtime::Handle::current(),
         accepting: AtomicBool::new(true),
         info_dirty: AtomicBool::new(true),
     });
@@ -420,12 +605,23 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         kinds = %shared.kinds_csv,
         "modeshaperd serving"
     );
+    for i in 0..shared.cfg.workers {
+        let s = shared.clone();
+        std::thread::Builder::new()
+            .name(format!("engine-{i}"))
+            .spawn(move || worker_loop(s))
+            .map_err(|e| format!("worker thread: {e}"))?;
+    }
+    {
+        let s = shared.clone();
+        std::thread::Builder::new()
+            .name("publisher".into())
+            .spawn(move || publisher_loop(s))
+            .map_err(|e| format!("publisher thread: {e}"))?;
+    }
     recover(&shared, recovery);
     shared.publish_info();
-    let tasks = vec![
-        tokio::spawn(dispatch(shared.clone(), queue_rx)),
-        tokio::spawn(publish_info_loop(shared.clone())),
-    ];
+    let tasks = vec![tokio::spawn(status_ticker(shared.clone())), tokio::spawn(publish_info_loop(shared.clone()))];
     let http_task = http.map(|l| tokio::spawn(crate::http::serve(l, shared.clone())));
     let admission = {
         let shared = shared.clone();
@@ -447,6 +643,30 @@ pub async fn run(cfg: Config) -> Result<(), String> {
     if let Some(t) = http_task {
         t.abort();
     }
-    tracing::info!(completed = shared.metrics.completed(), "modeshaperd stopped");
+    // Bounded teardown: everything a client was told is committed first; then the DDS
+    // entities go, and if Fast DDS does not let go within a few seconds (seen after long runs:
+    // an event thread busy in the writers' histories) the process leaves anyway.
+    if !shared.store.flush_blocking(Duration::from_secs(10)) {
+        tracing::error!("job store did not flush within 10 s");
+    }
+    // Committed replies still being published (bounded).
+    let publish_end = Instant::now() + Duration::from_secs(2);
+    while !shared.publish.replies.lock().unwrap().is_empty() && Instant::now() < publish_end {
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    {
+        let shared = shared.clone();
+        std::thread::spawn(move || {
+            shared.bus.stop();
+            let _ = done_tx.send(());
+        });
+    }
+    let dds_closed = done_rx.recv_timeout(Duration::from_secs(5)).is_ok();
+    tracing::info!(completed = shared.metrics.completed(), dds_closed, "modeshaperd stopped");
+    if !dds_closed {
+        tracing::warn!("DDS teardown did not finish within 5 s; exiting without it (the job store is flushed)");
+        hard_exit(0);
+    }
     Ok(())
 }

@@ -4,7 +4,12 @@
 //! transaction per batch, so that thousands of small jobs a second cost a few commits, not
 //! thousands. A reply is sent only after its batch committed: whatever a client was told
 //! survives a kill -9 of the server (WAL with synchronous=NORMAL loses nothing when the
-//! process dies; only an operating-system crash can cost the last commits, see docs/service.md).
+//! process dies; only an operating-system crash can cost the last commits, see docs/service.md;
+//! `store_synchronous = "full"` adds an fsync per commit and survives power loss too).
+//!
+//! Checkpoints (copying the WAL back into the database, with an fsync) run on a thread of their
+//! own with a second connection, so that they never stall the commits replies wait for.
+use std::collections::HashSet;
 use std::path::Path;
 use std::sync::mpsc;
 use std::thread;
@@ -77,10 +82,17 @@ pub struct Recovery {
     pub finished: Vec<StoredJob>,
 }
 
+/// Called on the store thread once the admission's transaction committed (or failed).
+pub type AdmitDone = Box<dyn FnOnce(Result<Admission, String>) + Send>;
+/// Called on the store thread once the reply's transaction committed: Ok(true) recorded,
+/// Ok(false) not an open job (nothing written).
+pub type FinishDone = Box<dyn FnOnce(Result<bool, String>) + Send>;
+
 enum Op {
-    Admit { job: NewJob, insert: bool, done: oneshot::Sender<Result<Admission, String>> },
+    Admit { job: NewJob, insert: bool, done: AdmitDone },
+    Barrier { done: oneshot::Sender<()> },
     SetState { id: JobId, state: State },
-    Finish { id: JobId, reply: Reply, done: oneshot::Sender<Result<(), String>> },
+    Finish { id: JobId, reply: Reply, done: FinishDone },
     Get { id: JobId, done: oneshot::Sender<Result<Option<StoredJob>, String>> },
 }
 
@@ -134,30 +146,32 @@ fn get(conn: &Connection, id: &JobId) -> rusqlite::Result<Option<StoredJob>> {
 
 fn apply(conn: &Connection, op: &Op) -> rusqlite::Result<()> {
     match op {
-        Op::Admit { .. } | Op::Get { .. } => Ok(()), // answered in answer(), inside the same transaction
+        Op::Admit { .. } | Op::Get { .. } | Op::Barrier { .. } => Ok(()), // answered in answer(), inside the same transaction
         Op::SetState { id, state } => {
             conn.prepare_cached("UPDATE jobs SET state = ?2 WHERE job_id = ?1 AND state IN ('queued', 'running')")?
                 .execute(params![&id.0[..], state.name()])?;
             Ok(())
         }
-        Op::Finish { id, reply, .. } => {
-            conn.prepare_cached(
-                "UPDATE jobs SET state = ?2, finished_at = ?3, error_code = ?4, error_message = ?5, error_path = ?6, \
-                 result_json = ?7, wall_time_s = ?8 WHERE job_id = ?1",
-            )?
-            .execute(params![
-                &id.0[..],
-                reply.state.name(),
-                now(),
-                reply.error_code,
-                reply.error_message,
-                reply.error_path,
-                reply.result_json,
-                reply.wall_time_s
-            ])?;
-            Ok(())
-        }
+        Op::Finish { .. } => Ok(()), // record() below, if the job is open
     }
+}
+
+fn record(conn: &Connection, id: &JobId, reply: &Reply) -> rusqlite::Result<()> {
+    conn.prepare_cached(
+        "UPDATE jobs SET state = ?2, finished_at = ?3, error_code = ?4, error_message = ?5, error_path = ?6, \
+         result_json = ?7, wall_time_s = ?8 WHERE job_id = ?1",
+    )?
+    .execute(params![
+        &id.0[..],
+        reply.state.name(),
+        now(),
+        reply.error_code,
+        reply.error_message,
+        reply.error_path,
+        reply.result_json,
+        reply.wall_time_s
+    ])?;
+    Ok(())
 }
 
 fn admit(conn: &Connection, job: &NewJob, insert: bool) -> rusqlite::Result<Admission> {
@@ -175,7 +189,10 @@ fn admit(conn: &Connection, job: &NewJob, insert: bool) -> rusqlite::Result<Admi
     Ok(Admission::Inserted)
 }
 
-fn run(conn: Connection, ops: mpsc::Receiver<Op>) {
+/// `open`: the jobs admitted (or recovered) and not answered yet; only these take a reply, so
+/// a job that ran before its admission was decided (see server.rs) can never overwrite the
+/// stored answer of an earlier job with the same id.
+fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>) {
     while let Ok(first) = ops.recv() {
         let mut batch = vec![first];
         while batch.len() < MAX_BATCH {
@@ -194,19 +211,27 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>) {
                 match op {
                     Op::Admit { job, insert, done } => {
                         let a = admit(&tx, &job, insert).map_err(|e| e.to_string());
-                        answers.push(Box::new(move |c: Result<(), String>| {
-                            let _ = done.send(c.and(a));
-                        }));
+                        if matches!(a, Ok(Admission::Inserted)) {
+                            open.insert(job.job_id);
+                        }
+                        answers.push(Box::new(move |c: Result<(), String>| done(c.and(a))));
                     }
+                    Op::Barrier { done } => answers.push(Box::new(move |_| {
+                        let _ = done.send(());
+                    })),
                     Op::Get { id, done } => {
                         let g = get(&tx, &id).map_err(|e| e.to_string());
                         answers.push(Box::new(move |c: Result<(), String>| {
                             let _ = done.send(c.and(g));
                         }));
                     }
-                    Op::Finish { done, .. } => answers.push(Box::new(move |c| {
-                        let _ = done.send(c);
-                    })),
+                    Op::Finish { id, reply, done } => {
+                        let recorded = open.remove(&id);
+                        if recorded {
+                            record(&tx, &id, &reply)?;
+                        }
+                        answers.push(Box::new(move |c: Result<(), String>| done(c.map(|()| recorded))));
+                    }
                     Op::SetState { .. } => {}
                 }
             }
@@ -222,15 +247,35 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>) {
     }
 }
 
+/// Copies committed WAL frames back into the database a few times a second (PASSIVE: never
+/// blocks the writer). The WAL restarts from its beginning after a complete checkpoint.
+fn checkpoint_loop(conn: Connection) {
+    loop {
+        thread::sleep(std::time::Duration::from_millis(200));
+        let r = conn.query_row("PRAGMA wal_checkpoint(PASSIVE)", [], |row| {
+            Ok((row.get::<_, i64>(0)?, row.get::<_, i64>(1)?, row.get::<_, i64>(2)?))
+        });
+        if let Err(e) = r {
+            tracing::warn!(error = %e, "job store checkpoint");
+        }
+    }
+}
+
 impl Store {
     /// Opens (creating if needed) the store and reads what a restarted server must pick up.
-    pub fn open(path: &Path, republish_limit: usize) -> Result<(Store, Recovery), String> {
+    /// `full_sync`: SQLite synchronous=FULL (an fsync per commit) instead of NORMAL.
+    pub fn open(path: &Path, republish_limit: usize, full_sync: bool) -> Result<(Store, Recovery), String> {
         let err = |e: rusqlite::Error| format!("job store {}: {e}", path.display());
         let conn = Connection::open(path).map_err(err)?;
         conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
-        conn.pragma_update(None, "synchronous", "NORMAL").map_err(err)?;
+        conn.pragma_update(None, "synchronous", if full_sync { "FULL" } else { "NORMAL" }).map_err(err)?;
         conn.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
         conn.execute_batch(SCHEMA).map_err(err)?;
+        // The checkpointer's connection does the checkpoints; the writer never does.
+        let checkpointer = Connection::open(path).map_err(err)?;
+        checkpointer.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
+        conn.pragma_update(None, "wal_autocheckpoint", 0).map_err(err)?;
+        conn.pragma_update(None, "journal_size_limit", 64i64 << 20).map_err(err)?;
         let unfinished = conn
             .prepare(&format!("{SELECT} WHERE state IN ('queued', 'running') ORDER BY submitted_at"))
             .and_then(|mut s| s.query_map([], row_to_job)?.collect::<rusqlite::Result<Vec<_>>>())
@@ -240,14 +285,46 @@ impl Store {
             .and_then(|mut s| s.query_map([republish_limit as i64], row_to_job)?.collect::<rusqlite::Result<Vec<_>>>())
             .map_err(err)?;
         let (tx, rx) = mpsc::channel();
-        thread::Builder::new().name("job-store".into()).spawn(move || run(conn, rx)).map_err(|e| e.to_string())?;
+        let open: HashSet<JobId> = unfinished.iter().map(|j| j.job_id).collect();
+        thread::Builder::new().name("job-store".into()).spawn(move || run(conn, rx, open)).map_err(|e| e.to_string())?;
+        thread::Builder::new()
+            .name("job-store-ckpt".into())
+            .spawn(move || checkpoint_loop(checkpointer))
+            .map_err(|e| e.to_string())?;
         Ok((Store { ops: tx }, Recovery { unfinished, finished }))
+    }
+
+    /// Decides a new job; `done` runs on the store thread after the commit, so it must be quick
+    /// (hand anything slow to another thread).
+    pub fn admit_then(&self, job: NewJob, insert: bool, done: AdmitDone) {
+        if let Err(mpsc::SendError(Op::Admit { done, .. })) = self.ops.send(Op::Admit { job, insert, done }) {
+            done(Err("job store stopped".to_string()));
+        }
     }
 
     pub async fn admit(&self, job: NewJob, insert: bool) -> Result<Admission, String> {
         let (done, rx) = oneshot::channel();
-        self.ops.send(Op::Admit { job, insert, done }).map_err(|_| "job store stopped".to_string())?;
+        self.admit_then(job, insert, Box::new(move |a| {
+            let _ = done.send(a);
+        }));
         rx.await.map_err(|_| "job store stopped".to_string())?
+    }
+
+    /// Returns once every operation sent before it is committed (or `timeout` passed).
+    pub fn flush_blocking(&self, timeout: std::time::Duration) -> bool {
+        let (done, mut rx) = oneshot::channel();
+        if self.ops.send(Op::Barrier { done }).is_err() {
+            return false;
+        }
+        let end = std::time::Instant::now() + timeout;
+        while std::time::Instant::now() < end {
+            match rx.try_recv() {
+                Ok(()) => return true,
+                Err(oneshot::error::TryRecvError::Closed) => return false,
+                Err(oneshot::error::TryRecvError::Empty) => thread::sleep(std::time::Duration::from_millis(2)),
+            }
+        }
+        false
     }
 
     /// Records a state change; ordered with every other operation, not waited for.
@@ -255,11 +332,22 @@ impl Store {
         let _ = self.ops.send(Op::SetState { id, state });
     }
 
-    /// Records the final reply; returns once it is committed.
-    pub fn finish_blocking(&self, id: JobId, reply: Reply) -> Result<(), String> {
+    /// Records the final reply of an open job; returns once it is committed: Ok(true), or
+    /// Ok(false) when the job was not open (its admission was refused, or it was answered).
+    pub fn finish_blocking(&self, id: JobId, reply: Reply) -> Result<bool, String> {
         let (done, rx) = oneshot::channel();
-        self.ops.send(Op::Finish { id, reply, done }).map_err(|_| "job store stopped".to_string())?;
+        self.finish_then(id, reply, Box::new(move |r| {
+            let _ = done.send(r);
+        }));
         rx.blocking_recv().map_err(|_| "job store stopped".to_string())?
+    }
+
+    /// Records the final reply of an open job; `done` runs on the store thread after the
+    /// commit (keep it quick).
+    pub fn finish_then(&self, id: JobId, reply: Reply, done: FinishDone) {
+        if let Err(mpsc::SendError(Op::Finish { done, .. })) = self.ops.send(Op::Finish { id, reply, done }) {
+            done(Err("job store stopped".to_string()));
+        }
     }
 
     pub async fn get(&self, id: JobId) -> Result<Option<StoredJob>, String> {
@@ -298,7 +386,7 @@ mod tests {
     #[tokio::test]
     async fn admission_inserts_once_then_reports_the_existing_job() {
         let dir = tempfile::tempdir().unwrap();
-        let (store, rec) = Store::open(&dir.path().join("s.db"), 10).unwrap();
+        let (store, rec) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
         assert!(rec.unfinished.is_empty() && rec.finished.is_empty());
         assert!(matches!(store.admit(new_job(1, "h1"), true).await.unwrap(), Admission::Inserted));
         match store.admit(new_job(1, "h2"), true).await.unwrap() {
@@ -314,7 +402,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
         {
-            let (store, _) = Store::open(&path, 10).unwrap();
+            let (store, _) = Store::open(&path, 10, false).unwrap();
             store.admit(new_job(1, "h1"), true).await.unwrap();
             store.admit(new_job(2, "h2"), true).await.unwrap();
             store.admit(new_job(3, "h3"), true).await.unwrap();
@@ -322,12 +410,109 @@ mod tests {
             let s = store.clone();
             tokio::task::spawn_blocking(move || s.finish_blocking(JobId([1; 16]), reply())).await.unwrap().unwrap();
         }
-        let (store, rec) = Store::open(&path, 10).unwrap();
+        let (store, rec) = Store::open(&path, 10, false).unwrap();
         let ids: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
         assert_eq!(ids, vec![2, 3]);
         assert_eq!(rec.finished.len(), 1);
         assert_eq!(rec.finished[0].reply.as_ref().unwrap(), &reply());
         let j = store.get(JobId([1; 16])).await.unwrap().unwrap();
         assert_eq!(j.state, State::Succeeded);
+    }
+
+    #[tokio::test]
+    async fn a_reply_is_recorded_only_for_an_admitted_unanswered_job() {
+        let dir = tempfile::tempdir().unwrap();
+        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
+        // Never admitted: nothing is written.
+        let s = store.clone();
+        let never = tokio::task::spawn_blocking(move || s.finish_blocking(JobId([9; 16]), reply())).await.unwrap();
+        assert_eq!(never, Ok(false));
+        assert!(store.get(JobId([9; 16])).await.unwrap().is_none());
+        // Admitted: the first reply is kept, a second one (a job with the same id that ran
+        // before its admission was refused) is not.
+        assert!(matches!(store.admit(new_job(1, "h1"), true).await.unwrap(), Admission::Inserted));
+        let s = store.clone();
+        assert_eq!(tokio::task::spawn_blocking(move || s.finish_blocking(JobId([1; 16]), reply())).await.unwrap(), Ok(true));
+        let mut other = reply();
+        other.result_json = r#"{"status":"ok","other":true}"#.into();
+        let s = store.clone();
+        assert_eq!(tokio::task::spawn_blocking(move || s.finish_blocking(JobId([1; 16]), other)).await.unwrap(), Ok(false));
+        assert_eq!(store.get(JobId([1; 16])).await.unwrap().unwrap().reply.unwrap(), reply());
+        // A refused resubmission does not reopen the job either.
+        assert!(matches!(store.admit(new_job(1, "h1"), true).await.unwrap(), Admission::Existing(_)));
+        let s = store.clone();
+        assert_eq!(tokio::task::spawn_blocking(move || s.finish_blocking(JobId([1; 16]), reply())).await.unwrap(), Ok(false));
+    }
+
+    #[test]
+    fn an_admission_and_the_reply_sent_right_after_it_commit_in_order() {
+        // The server queues a job before its admission committed; the store applies the
+        // admission first (FIFO), even when both land in one group commit.
+        let dir = tempfile::tempdir().unwrap();
+        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        for i in 0..200u8 {
+            let tx = tx.clone();
+            store.admit_then(new_job(i, "h"), true, Box::new(move |a| {
+                let _ = tx.send(matches!(a, Ok(Admission::Inserted)));
+            }));
+            assert_eq!(store.finish_blocking(JobId([i; 16]), reply()), Ok(true), "job {i}");
+        }
+        drop(tx);
+        assert_eq!(rx.iter().filter(|inserted| *inserted).count(), 200);
+        assert!(store.flush_blocking(std::time::Duration::from_secs(10)));
+    }
+
+    const KILL9_CHILD: &str = "MODESHAPERD_STORE_KILL9_CHILD";
+
+    /// Parent: runs this test binary as a child that commits replies, says so, and is then
+    /// killed with SIGKILL (no destructor, no checkpoint); the reopened store has them all.
+    /// Child (KILL9_CHILD = store path[,full]): commits 100 jobs and their replies, then waits.
+    #[test]
+    fn committed_replies_survive_a_kill_9() {
+        if let Ok(arg) = std::env::var(KILL9_CHILD) {
+            let (path, full) = arg.split_once(',').map_or((arg.as_str(), false), |(p, f)| (p, f == "full"));
+            let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
+            let (store, _) = Store::open(Path::new(path), 10, full).unwrap();
+            for i in 0..100u8 {
+                assert!(matches!(rt.block_on(store.admit(new_job(i, "h"), true)).unwrap(), Admission::Inserted));
+                assert_eq!(store.finish_blocking(JobId([i; 16]), reply()), Ok(true));
+            }
+            // Two more admitted, never finished: they must come back as unfinished.
+            rt.block_on(store.admit(new_job(200, "h"), true)).unwrap();
+            rt.block_on(store.admit(new_job(201, "h"), true)).unwrap();
+            println!("committed");
+            use std::io::Write;
+            std::io::stdout().flush().unwrap();
+            std::thread::sleep(std::time::Duration::from_secs(600));
+            return;
+        }
+        for mode in ["normal", "full"] {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("k.db");
+            let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+                .args(["--exact", "store::tests::committed_replies_survive_a_kill_9", "--nocapture", "--test-threads", "1"])
+                .env(KILL9_CHILD, format!("{},{mode}", path.display()))
+                .stdout(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            let mut out = std::io::BufReader::new(child.stdout.take().unwrap());
+            let mut line = String::new();
+            loop {
+                line.clear();
+                use std::io::BufRead;
+                assert!(out.read_line(&mut line).unwrap() > 0, "child ended before committing ({mode})");
+                if line.contains("committed") {
+                    break;
+                }
+            }
+            child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
+            let (_, rec) = Store::open(&path, 1000, false).unwrap();
+            assert_eq!(rec.finished.len(), 100, "{mode}");
+            assert!(rec.finished.iter().all(|j| j.reply.as_ref() == Some(&reply())), "{mode}");
+            let unfinished: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
+            assert_eq!(unfinished, vec![200, 201], "{mode}");
+        }
     }
 }

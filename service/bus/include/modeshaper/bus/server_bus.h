@@ -106,7 +106,11 @@ int msb_server_publish_info(msb_server* server, const msb_server_info* info);
 /* Number of job-request readers/writers matched so far (diagnostics). */
 int msb_server_matched_clients(msb_server* server);
 
-/* Stops the callbacks, then deletes every DDS entity. */
+/* Stops the callbacks, disposes the server info and deletes every DDS entity; publishing
+ * afterwards returns -1. Waits for publishes in progress on other threads. Idempotent. */
+void msb_server_stop(msb_server* server);
+
+/* msb_server_stop, then frees the handle. */
 void msb_server_free(msb_server* server);
 
 #ifdef __cplusplus
