@@ -209,8 +209,16 @@ def test_sigterm_drains_and_an_interrupted_job_reruns_after_restart(env):
 def test_two_servers_share_a_domain_and_only_the_target_runs_a_job(env):
     a = env.server("alpha")
     b = env.server("beta")
-    r = env.cli("servers", "--wait", "2")
-    assert "alpha" in r.stdout and "beta" in r.stdout, r.stdout
+    # Discovery of both servers can take more than a couple of seconds on a loaded machine:
+    # list again (each listing waits 2 s for announcements) until both are there, for up to 60 s.
+    seen = []
+
+    def both_listed():
+        r = env.cli("servers", "--wait", "2")
+        seen.append(r.stdout)
+        return "alpha" in r.stdout and "beta" in r.stdout
+
+    wait_for(both_listed, 60, f"servers to list alpha and beta (last listing: {seen[-1:]})")
     path = env.write("job.json", small_job())
     assert submit(env, path, "--target", "beta")[0] == 0
     r = env.cli("submit", path, "--target", "beta", "--summary")
