@@ -1,14 +1,13 @@
 // Ipopt (interior point) with exact first derivatives and an L-BFGS Hessian.
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
-#include <coin/IpTNLPAdapter.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <mutex>
 
 #include "optimize/backends.h"
-#include "optimize/dense_kkt_solver.h"
+#include "optimize/dense_ma27.h"
 
 namespace modeshaper::optimize::internal {
 namespace {
@@ -17,9 +16,6 @@ using Ipopt::Index;
 using Ipopt::Number;
 
 constexpr double kIpoptInf = 1e20;
-// KKT systems up to this order (variables + constraints) are factorized densely
-// (dense_kkt_solver.h: reentrant, no per-call overhead); larger ones go to MUMPS.
-constexpr int kDenseKktMaxOrder = 400;
 
 double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kIpoptInf : -kIpoptInf); }
 
@@ -260,16 +256,12 @@ class IpoptBackend : public Backend {
       opts.SetNumericValue("derivative_test_tol", 1e-4);
     }
     Ipopt::ApplicationReturnStatus s;
-    if (nlp.variables() + nlp.constraints() <= kDenseKktMaxOrder) {
-      opts.SetStringValue("linear_solver", "custom");
+    if (nlp.variables() + nlp.constraints() <= kDenseMa27MaxOrder) {
+      // KKT systems of this size go to the dense LDL^T behind Ipopt's MA27 entry points
+      // (dense_ma27.h): reentrant and without MUMPS' per-call overhead.
+      UseDenseMa27(opts);
       s = app->Initialize();
-      if (s == Ipopt::Solve_Succeeded) {
-        // What OptimizeTNLP does, with the dense solver's algorithm builder.
-        Ipopt::SmartPtr<Ipopt::NLP> tnlp_adapter =
-            new Ipopt::TNLPAdapter(Ipopt::GetRawPtr(adapter), Ipopt::ConstPtr(app->Jnlst()));
-        Ipopt::SmartPtr<Ipopt::AlgorithmBuilder> builder = MakeDenseKktAlgorithmBuilder();
-        s = app->OptimizeNLP(tnlp_adapter, builder);
-      }
+      if (s == Ipopt::Solve_Succeeded) s = app->OptimizeTNLP(adapter);
       app = nullptr;
     } else {
       // Ipopt 3.11 with Debian's sequential MUMPS is not reentrant (two concurrent solves
