@@ -14,7 +14,9 @@ set(MS_IDL_GENERATED
 add_custom_command(OUTPUT ${MS_IDL_GENERATED}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${MS_IDL_OUT}
   COMMAND ${FASTDDSGEN} -replace -typeobject -d ${MS_IDL_OUT} ${MS_IDL}
-  DEPENDS ${MS_IDL}
+  COMMAND ${CMAKE_COMMAND} -DFILE=${MS_IDL_OUT}/modeshaper_busTypeObject.cxx
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/register_once.cmake
+  DEPENDS ${MS_IDL} ${CMAKE_CURRENT_SOURCE_DIR}/register_once.cmake
   COMMENT "fastddsgen modeshaper_bus.idl"
   VERBATIM)
 
