@@ -57,6 +57,20 @@ TEST(Job, InvalidJsonTextIsATypedError) {
   EXPECT_EQ(out["error"]["code"], "invalid_json");
 }
 
+// JSON has no NaN or Inf: such literals in job text are invalid JSON, and the message says where.
+TEST(Job, NonFiniteLiteralsInJobTextAreInvalidJsonWithTheirPosition) {
+  for (const char* literal : {"NaN", "Infinity", "1e999"}) {
+    const std::string text = std::string("{\"kind\": \"specify\",\n \"spec\": {\"period\": ") + literal + "}}";
+    for (const Json& out : {RunJobText(text), ValidateJobText(text)}) {
+      EXPECT_EQ(out["status"], "error") << literal;
+      EXPECT_EQ(out["error"]["code"], "invalid_json") << literal;
+      const std::string message = out["error"]["message"];
+      // Where: line and column, or for an overflowing number the literal itself.
+      EXPECT_TRUE(message.find("line 2") != std::string::npos || message.find(literal) != std::string::npos) << message;
+    }
+  }
+}
+
 TEST(Job, RaisedCancelFlagStopsTheJob) {
   std::atomic<int> cancel{1};
   Json j = SmallJob();

@@ -36,6 +36,9 @@ TEST(SimulateJob, SteadyStateAmplitudeMatchesTheFrequencyResponse) {
   EXPECT_NEAR(r["spectral_abscissa"].get<double>(), -0.1, 1e-12);
   for (const auto& c : r["final_period"]["correlation_vs_steady_state"]) EXPECT_GT(c.get<double>(), 0.9999);
   EXPECT_LE(r["samples"]["times"].size(), 2000u);
+  EXPECT_EQ(r["statistics"]["samples_computed"], 6001);
+  EXPECT_LE(r["statistics"]["samples_stored"].get<int>(), 2000 + 158);
+  EXPECT_DOUBLE_EQ(r["statistics"]["sample_step"].get<double>(), 0.02);
 }
 
 TEST(SimulateJob, ModelDesignsAreSimulatedAndReported) {
@@ -61,7 +64,9 @@ TEST(SimulateJob, BadInputsNameTheirField) {
   Json j = Oscillator();
   j["spec"]["system"]["a"]["data"] = {0.0, -1.0, 1.0, 0.0};  // undamped: eigenvalues +-j
   j["spec"]["forcing"][0]["omega"] = 1.0;
-  ExpectError(testing::Run(j), "resonant_input", "");
+  ExpectError(testing::Run(j), "resonant_input", "/spec/forcing/0/omega");
+  j["spec"]["forcing"] = {{{"omega", 2.0}, {"amplitude", {1.0}}}, {{"omega", 1.0}, {"amplitude", {0.5}}}};
+  ExpectError(testing::Run(j), "resonant_input", "/spec/forcing/1/omega");
 
   j = Oscillator();
   j["spec"]["forcing"][0]["amplitude"] = {1.0, 2.0};

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "modeshaper/job.h"
 #include "test_util.h"
 
 namespace modeshaper::spec {
@@ -130,6 +131,55 @@ TEST(Specify, LongRunFromRestSettlesOntoThePredictedPeriodicResponse) {
   (void)k;
 }
 
+// Seeded random sampled sets, from rest: once the transient has decayed the simulated response
+// (closed-form steady state (jwI - A~)^-1 B U + matrix-exponential transient, which knows nothing
+// of X) must be the periodic response specify predicts: the Fourier representation 2 Re(X e^{jnwt})
+// for full actuation, and for fewer inputs than states a response whose per-state correlation
+// with the Fourier representation is the fidelity specify reports for its least-squares forcing.
+TEST(Specify, RandomSetsFromRestSettleOntoThePredictedPeriodicResponse) {
+  std::mt19937 rng(77);
+  std::normal_distribution<double> g;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 12; ++trial) {
+    SpecifyProblem p;
+    p.period = 1.0 + 4.0 * u(rng);
+    p.zeta = 0.05 + 0.15 * u(rng);
+    const int n = 2 * (1 + trial % 4);
+    for (int i = 0; i < n; ++i) {
+      Trajectory tr;
+      const int k = n + 2 + trial % 3;
+      for (int s = 0; s < k; ++s) tr.samples.push_back(g(rng));
+      p.trajectories.push_back(tr);
+    }
+    const bool full = trial % 2 == 0;
+    if (!full) {
+      p.input_matrix = Eigen::MatrixXd::NullaryExpr(n, n / 2, [&] { return g(rng); });
+    }
+    const SpecifyResult r = Specify(p);
+    ASSERT_TRUE(r.complete);
+    EXPECT_EQ(r.modal_forcing, full) << "trial " << trial;
+    const auto forcing = ForcingInput(*r.exact, r.omega);
+    // e^{A~ t} is bounded by cond(X~) e^{-zeta w t}: wait until that is below 1e-11.
+    const double decay = p.zeta * r.omega;
+    const int per = 64;
+    const double duration = std::ceil((std::log(r.condition) + 25.0) / decay / p.period) * p.period;
+    const sim::LtiResponse resp = sim::SimulateLti(r.a, r.input_matrix, forcing, Eigen::VectorXd::Zero(n),
+                                                   duration, per / p.period);
+    const Eigen::MatrixXd last = resp.states.rightCols(per);
+    const Eigen::MatrixXd fourier = FourierRepresentation(r.x, p.period, resp.times.tail(per));
+    const double scale = fourier.cwiseAbs().maxCoeff();
+    if (full) {
+      EXPECT_LT((last - fourier).cwiseAbs().maxCoeff(), 1e-7 * scale) << "trial " << trial;
+      EXPECT_LT(r.exact->residual.maxCoeff(), 1e-9) << "trial " << trial;
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const double rho = sim::Correlation(last.row(i).transpose(), fourier.row(i).transpose());
+        EXPECT_NEAR(rho, r.exact->fidelity(i), 1e-6) << "trial " << trial << " state " << i;
+      }
+    }
+  }
+}
+
 TEST(Specify, SingleInputForcingOfTheCavityIsFeasibleByLeastSquares) {
   SpecifyProblem p = Cavity();
   p.input_matrix = Eigen::MatrixXd::Zero(6, 1);
@@ -197,7 +247,9 @@ TEST(Specify, IdenticalTrajectoriesAreNamedAsDependent) {
     FAIL() << "expected singular_eigenvectors";
   } catch (const JobError& e) {
     EXPECT_EQ(e.error().code, ErrorCode::kSingularEigenvectors);
-    EXPECT_NE(e.error().message.find("dependent trajectories: 1 4"), std::string::npos) << e.error().message;
+    EXPECT_NE(e.error().message.find("dependent trajectories: /spec/trajectories/1 /spec/trajectories/4"), std::string::npos) << e.error().message;
+    EXPECT_NE(e.error().message.find("(cond = "), std::string::npos) << e.error().message;
+    EXPECT_EQ(e.error().path, "/spec/trajectories");
   }
 }
 
@@ -244,6 +296,53 @@ TEST(SpecifyJob, ReportsTheCheckedFiguresOfTheCavityExample) {
   EXPECT_LT(r["checks"]["eigenvalue_relative_error"].get<double>(), 1e-9);
   EXPECT_EQ(r["forcing"]["exact"]["sinusoids"].size(), 3u);
   EXPECT_EQ(r["a_tilde"]["rows"], 6);
+  // Solver statistics (deterministic: the same job gives the same result; the time is the
+  // envelope's wall_time_s).
+  EXPECT_EQ(r["statistics"]["closed_form_trajectories"], 6);
+  EXPECT_EQ(r["statistics"]["sampled_trajectories"], 0);
+  EXPECT_EQ(r["statistics"]["input_rank"], 6);
+  EXPECT_NE(r["statistics"]["forcing_solver"].get<std::string>().find("modal"), std::string::npos);
+  Json single = CavityJob();
+  single["spec"]["inputs"] = {{"columns", {1}}};
+  const Json one = testing::Run(single);
+  ASSERT_EQ(one["status"], "ok") << one.dump(2);
+  EXPECT_EQ(one["result"]["statistics"]["input_rank"], 1);
+  EXPECT_NE(one["result"]["statistics"]["forcing_solver"].get<std::string>().find("least squares"), std::string::npos);
+  EXPECT_GE(out["wall_time_s"].get<double>(), 0.0);
+}
+
+// Counting states and harmonics needs no numerics: `validate` must reject what `run` would.
+TEST(SpecifyJob, ValidateRejectsStateAndHarmonicCountsRunWouldReject) {
+  using testing::ExpectError;
+  Json j = CavityJob();
+  EXPECT_EQ(ValidateJob(j)["status"], "valid");
+
+  j["spec"]["harmonics"] = 4;
+  ExpectError(ValidateJob(j), "too_many_harmonics", "/spec/harmonics");
+
+  j = CavityJob();
+  j["spec"]["trajectories"].erase(5);
+  ExpectError(ValidateJob(j), "odd_state_count", "/spec/trajectories");
+  j["spec"]["harmonics"] = 2;  // a partial specification of N = 5 is fine
+  EXPECT_EQ(ValidateJob(j)["status"], "valid") << ValidateJob(j).dump();
+
+  j = CavityJob();
+  j["spec"]["trajectories"][0] = {{"samples", {1.0, 2.0, 0.0, 1.0, 0.5}}};
+  ExpectError(ValidateJob(j), "too_many_harmonics", "/spec/trajectories/0/samples");
+
+  j = CavityJob();
+  j["spec"]["damping_ratio"] = std::numeric_limits<double>::quiet_NaN();
+  ExpectError(ValidateJob(j), "non_finite", "/spec/damping_ratio");
+}
+
+TEST(SpecifyJob, SimulationReportsItsStatistics) {
+  Json j = CavityJob();
+  j["spec"]["simulate"] = {{"duration", 100.0}, {"sample_rate", 5.0}};
+  const Json out = testing::Run(j);
+  ASSERT_EQ(out["status"], "ok") << out.dump(2);
+  const Json& r = out["result"];
+  EXPECT_EQ(r["simulation"]["statistics"]["samples_computed"], 501);
+  EXPECT_EQ(r["simulation"]["statistics"]["matrix_exponentials"], 1);
 }
 
 TEST(SpecifyJob, BadInputsNameTheirField) {
@@ -295,6 +394,23 @@ TEST(SpecifyJob, BadInputsNameTheirField) {
   j = CavityJob();
   j["spec"]["period"] = "long";
   ExpectError(testing::Run(j), "invalid_spec", "/spec/period");
+
+  // X~ Lambda~ X~^-1 is real up to rounding (4e-16 here): a tolerance below that is violated.
+  j = CavityJob();
+  j["spec"]["real_tolerance"] = 1e-300;
+  ExpectError(testing::Run(j), "not_real", "/spec/real_tolerance");
+
+  j = CavityJob();
+  j["spec"]["trajectories"][4] = j["spec"]["trajectories"][1];
+  ExpectError(testing::Run(j), "singular_eigenvectors", "/spec/trajectories");
+
+  j = CavityJob();
+  j["spec"]["trajectories"][0] = {{"samples", Json::array()}};
+  ExpectError(testing::Run(j), "invalid_spec", "/spec/trajectories/0/samples");
+
+  j = CavityJob();
+  j["spec"]["trajectories"][1] = {{"samples", {0.0, 1.0, 2.0}}, {"times", {0.0, 1.0, 4 * kPi}}};
+  ExpectError(testing::Run(j), "invalid_spec", "/spec/trajectories/1/times");
 }
 
 }  // namespace

@@ -158,24 +158,41 @@ Json RunJob(const Json& job, const JobContext::ProgressFn& progress,
 namespace {
 
 // The result for text that is not JSON at all (an object that is not a job is RunJob's to judge).
-Json InvalidJsonResult() {
+// The parser's message says where (line, column) and why, e.g. a NaN, Inf or 1e999 literal,
+// which JSON cannot carry.
+Json InvalidJsonResult(const std::string& why) {
   return {{"engine_version", MODESHAPER_VERSION},
           {"status", "error"},
           {"wall_time_s", 0.0},
-          {"error", ErrorJson({ErrorCode::kInvalidJson, "job text is not valid JSON", ""})}};
+          {"error", ErrorJson({ErrorCode::kInvalidJson, "job text is not valid JSON: " + why, ""})}};
+}
+
+// Parses job text; on failure returns false with the parser's explanation.
+bool ParseJobText(std::string_view text, Json* job, std::string* why) {
+  try {
+    *job = Json::parse(text);
+    return true;
+  } catch (const Json::exception& e) {  // parse_error, or out_of_range for 1e999
+    std::string what = e.what();
+    const auto cut = what.find("] ");  // drop nlohmann's "[json.exception.parse_error.101] "
+    *why = cut == std::string::npos ? what : what.substr(cut + 2);
+    return false;
+  }
 }
 
 }  // namespace
 
 Json RunJobText(std::string_view text, const JobContext::ProgressFn& progress,
                 const std::atomic<int>* cancel_flag) {
-  Json job = Json::parse(text, nullptr, /*allow_exceptions=*/false);
-  return job.is_discarded() ? InvalidJsonResult() : RunJob(job, progress, cancel_flag);
+  Json job;
+  std::string why;
+  return ParseJobText(text, &job, &why) ? RunJob(job, progress, cancel_flag) : InvalidJsonResult(why);
 }
 
 Json ValidateJobText(std::string_view text) {
-  Json job = Json::parse(text, nullptr, /*allow_exceptions=*/false);
-  return job.is_discarded() ? InvalidJsonResult() : ValidateJob(job);
+  Json job;
+  std::string why;
+  return ParseJobText(text, &job, &why) ? ValidateJob(job) : InvalidJsonResult(why);
 }
 
 }  // namespace modeshaper

@@ -24,7 +24,7 @@ Eigen::VectorXd EvaluateInput(const SinusoidalInput& u, Eigen::Index inputs, dou
 }
 
 Eigen::MatrixXcd SteadyStatePhasors(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                                    const SinusoidalInput& u) {
+                                    const SinusoidalInput& u, const std::string& forcing_path) {
   const Eigen::Index n = a.rows();
   Eigen::MatrixXcd out(n, static_cast<Eigen::Index>(u.size()));
   for (std::size_t k = 0; k < u.size(); ++k) {
@@ -32,9 +32,10 @@ Eigen::MatrixXcd SteadyStatePhasors(const Eigen::MatrixXd& a, const Eigen::Matri
     Eigen::PartialPivLU<Eigen::MatrixXcd> lu(m);
     const double rcond = lu.rcond();
     if (!(rcond > 1e3 * std::numeric_limits<double>::epsilon())) {
-      throw JobError(ErrorCode::kResonantInput, "",
-                     "input frequency " + std::to_string(u[k].omega) +
-                         " rad/s coincides with an eigenvalue of A (rcond " + std::to_string(rcond) + ")");
+      const std::string path = forcing_path.empty() ? "" : forcing_path + "/" + std::to_string(k) + "/omega";
+      throw JobError(ErrorCode::kResonantInput, path,
+                     (path.empty() ? "" : path + " = ") + "input frequency " + std::to_string(u[k].omega) +
+                         " rad/s coincides with an eigenvalue of A (rcond " + std::to_string(std::isnan(rcond) ? 0.0 : rcond) + ")");
     }
     out.col(static_cast<Eigen::Index>(k)) = lu.solve(b.cast<cd>() * u[k].phasor);
   }

@@ -174,6 +174,10 @@ Json ResponseJson(const LtiResponse& r, const ResponseOptions& o, const Referenc
     us.col(jj) = r.inputs.col(c);
   }
   out["samples"] = {{"stride", stride}, {"times", times}, {"states", ToJson(zs)}, {"inputs", ToJson(us)}};
+  out["statistics"] = {{"samples_computed", r.samples},
+                       {"samples_stored", r.kept.size()},
+                       {"sample_step", r.dt},
+                       {"matrix_exponentials", 1}};
   return out;
 }
 

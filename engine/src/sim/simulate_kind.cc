@@ -70,6 +70,8 @@ JobKind SimulateKind() {
   k.validate = [](const Reader& spec) { ReadRun(spec); };
   k.run = [](const Reader& spec, JobContext& ctx) {
     Run r = ReadRun(spec);
+    // A forcing frequency on an eigenvalue has no periodic steady state: name the sinusoid.
+    sim::SteadyStatePhasors(r.sys.a, r.sys.b, r.u, spec.path() + "/forcing");
     const sim::Reference* ref = r.reference ? &*r.reference : nullptr;
     const sim::Sampling sampling = sim::SamplingFor(r.response, ref, r.duration, r.rate);
     sim::LtiResponse resp = sim::SimulateLti(r.sys.a, r.sys.b, r.u, r.z0, r.duration, r.rate, &ctx, sampling);

@@ -121,7 +121,7 @@ void CheckConditioning(const SpecifyProblem& p, const Eigen::MatrixXcd& xt, doub
       int t = TrajectoryOfState(p, static_cast<int>(i));
       if (t < 0 || std::find(seen.begin(), seen.end(), t) != seen.end()) continue;
       seen.push_back(t);
-      who << " " << t << (p.trajectories[t].name.empty() ? "" : " (" + p.trajectories[t].name + ")");
+      who << " /spec/trajectories/" << t << (p.trajectories[t].name.empty() ? "" : " (" + p.trajectories[t].name + ")");
     }
   }
   Eigen::VectorXcd v = svd.matrixV().col(xt.cols() - 1);
@@ -187,11 +187,13 @@ ForcingSolution Fidelity(ForcingSolution f, const ModalTransfer& g, const Eigen:
 // row rank an exact solution exists for every harmonic, G U = 2 e_n in modal coordinates:
 // U_n = B'^+ (2 e_n / d_n), with one factorisation of B'. Otherwise (fewer inputs than
 // states) each harmonic is an N x m least-squares problem in the state norm.
-Eigen::MatrixXcd ExactForcing(const ModalTransfer& g, const Eigen::MatrixXcd& target, int harmonics) {
+Eigen::MatrixXcd ExactForcing(const ModalTransfer& g, const Eigen::MatrixXcd& target, int harmonics,
+                              int* rank) {
   const Eigen::Index n = g.xt.rows();
   const Eigen::Index m = g.bprime.cols();
   Eigen::MatrixXcd u(m, harmonics);
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXcd> cod(g.bprime);
+  *rank = static_cast<int>(cod.rank());
   if (cod.rank() == n) {
     for (int k = 0; k < harmonics; ++k) {
       Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
@@ -215,7 +217,8 @@ void Forcing(SpecifyResult* r, const Eigen::MatrixXcd& xt, const Eigen::VectorXc
   const Eigen::MatrixXcd target = 2.0 * r->x;  // F_n = 2 X_n (eq. 45, 52)
   r->modal_gain.resize(h, m);
   ForcingSolution exact, approx;
-  exact.phasors = ExactForcing(g, target, h);
+  exact.phasors = ExactForcing(g, target, h, &r->input_rank);
+  r->modal_forcing = r->input_rank == r->states;
   approx.phasors.resize(m, h);
   for (int k = 0; k < h; ++k) {
     // eq. 55: only the resonant mode, G_n(jnw) U_n = 2 (minimum-norm for several inputs).
@@ -245,14 +248,19 @@ void FourierFidelity(const SpecifyProblem& p, SpecifyResult* r) {
 
 }  // namespace
 
-SpecifyResult Specify(const SpecifyProblem& p) {
+void CheckSpecification(const SpecifyProblem& p) {
   if (p.trajectories.empty()) {
     throw JobError(ErrorCode::kInvalidSpec, "/spec/trajectories", "/spec/trajectories: must not be empty");
   }
+  const int states = StateCount(p);
+  CheckHarmonics(p, states, p.harmonics > 0 ? p.harmonics : states / 2);
+}
+
+SpecifyResult Specify(const SpecifyProblem& p) {
+  CheckSpecification(p);
   SpecifyResult r;
   r.states = StateCount(p);
   r.harmonics = p.harmonics > 0 ? p.harmonics : r.states / 2;
-  CheckHarmonics(p, r.states, r.harmonics);
   r.omega = 2.0 * std::numbers::pi / p.period;
 
   const Eigen::Index nt = static_cast<Eigen::Index>(p.trajectories.size());

@@ -214,6 +214,11 @@ Json ResultJson(const SpecifyProblem& p, const spec::SpecifyResult& r) {
       {"fidelity", {{"fourier_vs_desired", {{"correlation", ToJson(r.fourier_fidelity)},
                                             {"relative_rms", ToJson(r.fourier_rms)}}}}},
   };
+  int closed_form = 0;
+  for (const auto& tr : p.trajectories) closed_form += tr.waveform ? 1 : 0;
+  out["statistics"] = {{"trajectories", p.trajectories.size()},
+                       {"closed_form_trajectories", closed_form},
+                       {"sampled_trajectories", static_cast<int>(p.trajectories.size()) - closed_form}};
   if (!r.complete) {
     out["a_tilde"] = nullptr;
     out["note"] = "H < N/2: the remaining eigenstates are unspecified, so A~ is not determined; "
@@ -221,6 +226,9 @@ Json ResultJson(const SpecifyProblem& p, const spec::SpecifyResult& r) {
     return out;
   }
   out["a_tilde"] = ToJson(r.a);
+  out["statistics"]["input_rank"] = r.input_rank;
+  out["statistics"]["forcing_solver"] = r.modal_forcing ? "modal: one factorisation of B' = X~^-1 B (full row rank)"
+                                                        : "least squares per harmonic (fewer inputs than states)";
   out["checks"]["imag_residual"] = r.imag_residual;
   out["checks"]["real_tolerance"] = p.real_tolerance;
   out["checks"]["eigenvalue_relative_error"] = r.eigen_error;
@@ -316,6 +324,7 @@ JobKind SpecifyKind() {
   k.validate = [](const Reader& spec) {
     SpecifyProblem p = ReadProblem(spec);
     ReadSimulate(spec, p.period);
+    spec::CheckSpecification(p);  // odd N, H > N/2, H above what the samples resolve
   };
   k.run = [](const Reader& spec, JobContext& ctx) {
     SpecifyProblem p = ReadProblem(spec);
@@ -325,7 +334,14 @@ JobKind SpecifyKind() {
     Json out = ResultJson(p, r);
     if (sim_opts.enabled && r.complete) {
       ctx.Progress(0.5, "simulate");
-      out["simulation"] = SimulationJson(p, r, sim_opts, ctx);
+      try {
+        out["simulation"] = SimulationJson(p, r, sim_opts, ctx);
+      } catch (const JobError& e) {
+        if (e.error().code != ErrorCode::kResonantInput) throw;
+        // Only a vanishing damping ratio puts a harmonic on an eigenvalue of A~.
+        throw JobError(ErrorCode::kResonantInput, spec.path() + "/damping_ratio",
+                       spec.path() + "/damping_ratio = " + Num(p.zeta) + ": too small to simulate, " + e.error().message);
+      }
     }
     out["summary"] = SummaryLines(out);
     return out;

@@ -3,6 +3,7 @@
 // steady state in closed form through (jw I - A)^-1 B, plus the transient e^{A t}(z0 - z_ss(0))
 // propagated by the matrix exponential of one sample step. No fixed-step integrator is
 // involved: the samples are exact up to rounding.
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -24,9 +25,10 @@ using SinusoidalInput = std::vector<Sinusoid>;
 Eigen::VectorXd EvaluateInput(const SinusoidalInput& u, Eigen::Index inputs, double t);
 
 // Steady-state state phasors, one column per sinusoid: (j w I - A)^-1 B phasor.
-// Throws JobError(kResonantInput) when j w is (numerically) an eigenvalue of A.
+// Throws JobError(kResonantInput) when j w is (numerically) an eigenvalue of A, with the path
+// forcing_path + "/k/omega" of the k-th sinusoid (just "" when forcing_path is empty).
 Eigen::MatrixXcd SteadyStatePhasors(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                                    const SinusoidalInput& u);
+                                    const SinusoidalInput& u, const std::string& forcing_path = "");
 Eigen::VectorXd EvaluatePhasors(const Eigen::MatrixXcd& phasors, const SinusoidalInput& u, double t);
 
 // Which samples SimulateLti keeps. The default keeps all K of them; a caller that reports only a

@@ -59,9 +59,17 @@ struct SpecifyResult {
   Eigen::MatrixXcd modal_gain;            // 2H x m: G(jnw) rows for the resonant modes
   Eigen::VectorXd fourier_fidelity;       // per trajectory: eq. 16 of Fourier vs desired (zero mean)
   Eigen::VectorXd fourier_rms;            // per trajectory: RMS(Fourier - desired) / RMS(desired)
+  // Solver statistics.
+  bool modal_forcing = false;             // eq. 52 solved in modal coordinates (B full row rank)
+  int input_rank = 0;                     // rank of B' = X~^-1 B
 };
 
-// Throws JobError (naming /spec/... fields) for odd N, too many harmonics, singular or
+// The checks that need no numerics, shared by `validate` and Specify: no trajectories, odd N
+// with the default H, H > N/2, H above what a trajectory's samples resolve. Throws JobError
+// naming the /spec/... field.
+void CheckSpecification(const SpecifyProblem& p);
+
+// Throws JobError (naming /spec/... fields) for what CheckSpecification rejects, singular or
 // ill-conditioned X, a non-real A~.
 SpecifyResult Specify(const SpecifyProblem& p);
 
