@@ -4,8 +4,8 @@ Each tests/jobs/NAME.json is run through the CLI and compared with fixtures/NAME
 the same keys at every level, the same value types, the same array lengths and matrix shapes.
 Numbers may differ (wall time, engine refinements). Regenerate with regenerate_fixtures.py.
 optimize_format_sample.result.json has no job: it is written by hand in the format of
-engine/src/optimize/optimize_kind.cc, and the optimize examples in schemas/examples check real
-results through test_render.py.
+engine/src/optimize/optimize_kind.cc to hold every Table III outcome (met, not met, timed out or
+diverged) in one result; optimize_pendulum_strict_ipopt.result.json is a real Monte Carlo run.
 """
 
 import json

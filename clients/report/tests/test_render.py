@@ -98,6 +98,21 @@ class RendersCommittedFixtures(unittest.TestCase):
         self.assertAlmostEqual(failed[1], 200 / 12)
         self.assertEqual(trials[1], 12)
 
+    def test_real_optimize_monte_carlo_result_draws_figures_30_31_and_table_3(self):
+        out, m = self.render("optimize_pendulum_strict_ipopt")
+        self.assertEqual([f["name"] for f in m["figures"]],
+                         ["optimize_eigenvalues", "optimize_eigenvectors", "optimize_jcomp"])
+        doc = json.loads((support.FIXTURES / "optimize_pendulum_strict_ipopt.result.json").read_text())
+        trials = doc["result"]["trials"]
+        self.assertEqual(len(trials), doc["result"]["summary"]["trials"])
+        table = next(t for t in m["tables"] if t["caption"].endswith("(Table III)"))
+        met = sum(1 for t in trials if t["status"] == "converged" and t["phi_met"])
+        self.assertAlmostEqual(table["rows"][0][1], 100.0 * met / len(trials))
+        self.assertEqual(table["rows"][3][1], len(trials))
+        svg = (Path(out) / "optimize_eigenvalues.svg").read_text()
+        self.assertIn(f"φ = {doc['result']['phi']:.4g} 1/s", svg)
+        self.assertIn("theta1_dot", (Path(out) / "optimize_eigenvectors.svg").read_text())
+
     def test_several_optimize_results_are_compared_on_one_page(self):
         d = support.tempdir()
         self.addCleanup(d.cleanup)
