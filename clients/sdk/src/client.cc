@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <condition_variable>
 #include <cstdlib>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <set>
@@ -156,6 +157,41 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   std::multiset<Prefix> matched_control_readers;  // by participant
   std::mutex release_mu;
   std::vector<bus::JobId> answered;  // request instances to unregister (by Submit's thread)
+  std::size_t submits = 0;           // for the occasional sweep of expired `pending` entries
+
+  // What the status and result readers received, by job id (for Lookup / LookupStatus). The
+  // listeners *take* samples: Fast DDS 2.9 finds not-yet-read samples by walking every
+  // instance that holds a sample, so reading (and leaving the samples in the readers) made
+  // each reception cost O(jobs ever answered) -- most of the SDK's CPU after a few thousand
+  // jobs. Bounded like the readers' histories (their max_instances), oldest dropped first.
+  template <typename T>
+  struct Seen {
+    std::map<JobId, T> by_id;
+    std::deque<JobId> order;
+    std::size_t limit = 200000;
+    void Put(const JobId& id, T value) {
+      auto [it, added] = by_id.insert_or_assign(id, std::move(value));
+      if (!added) return;
+      order.push_back(id);
+      while (order.size() > limit) {
+        by_id.erase(order.front());
+        order.pop_front();
+      }
+    }
+    const T* Get(const JobId& id) const {
+      auto it = by_id.find(id);
+      return it == by_id.end() ? nullptr : &it->second;
+    }
+  };
+  std::mutex seen_mu;
+  std::condition_variable seen_cv;
+  Seen<Outcome> results;
+  Seen<Status> statuses;
+
+  static std::size_t InstanceLimit(const fdds::DataReader* r) {
+    const auto n = r->get_qos().resource_limits().max_instances;
+    return n > 0 ? static_cast<std::size_t>(n) : 200000;
+  }
 
   void ReleaseAnswered() {
     std::vector<bus::JobId> ids;
@@ -218,6 +254,11 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     if (!status_reader || !result_reader || !info_reader || !request_writer || !control_writer) {
       throw std::runtime_error("cannot create the SDK's readers and writers (check the Fast DDS profiles)");
     }
+    {
+      std::lock_guard<std::mutex> lock(seen_mu);
+      results.limit = InstanceLimit(result_reader);
+      statuses.limit = InstanceLimit(status_reader);
+    }
   }
 
   void on_publication_matched(fdds::DataWriter* writer, const fdds::PublicationMatchedStatus& st) override {
@@ -244,21 +285,31 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     if (reader == info_reader) return OnServerInfo();
   }
 
-  std::shared_ptr<Job::Pending> Find(const bus::JobId& key) {
-    JobId id;
-    std::copy(key.begin(), key.end(), id.begin());
+  std::shared_ptr<Job::Pending> Find(const JobId& id) {
     std::lock_guard<std::mutex> lock(mu);
     auto it = pending.find(id);
     return it == pending.end() ? nullptr : it->second.lock();
   }
 
+  static JobId IdOf(const bus::JobId& key) {
+    JobId id;
+    std::copy(key.begin(), key.end(), id.begin());
+    return id;
+  }
+
   void OnResults() {
     bus::JobResult r;
     fdds::SampleInfo info;
-    // read (not take): results stay in the reader's keyed history for Lookup.
-    while (result_reader->read_next_sample(&r, &info) == ReturnCode::RETCODE_OK) {
+    // take, not read: see Seen. What Lookup needs is kept in `results`.
+    while (result_reader->take_next_sample(&r, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;
-      auto p = Find(r.job_id());
+      const JobId id = IdOf(r.job_id());
+      auto p = Find(id);
+      {
+        std::lock_guard<std::mutex> lock(seen_mu);
+        results.Put(id, FromSample(r));
+      }
+      seen_cv.notify_all();
       if (!p) continue;
       std::lock_guard<std::mutex> lock(p->mu);
       if (p->done) continue;
@@ -282,11 +333,17 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   void OnStatuses() {
     bus::JobStatus s;
     fdds::SampleInfo info;
-    while (status_reader->read_next_sample(&s, &info) == ReturnCode::RETCODE_OK) {
+    while (status_reader->take_next_sample(&s, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;
-      auto p = Find(s.job_id());
-      if (!p) continue;
+      const JobId id = IdOf(s.job_id());
       Status st = FromSample(s);
+      {
+        std::lock_guard<std::mutex> lock(seen_mu);
+        statuses.Put(id, st);
+      }
+      seen_cv.notify_all();
+      auto p = Find(id);
+      if (!p) continue;
       ProgressFn cb;
       {
         std::lock_guard<std::mutex> lock(p->mu);
@@ -432,6 +489,12 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
       return fail("no_server", "/target", "no live modeshaper server on the domain");
     }
     impl_->pending[job.id_] = job.pending_;
+    if (++impl_->submits % 4096 == 0) {
+      // Entries whose Job handles are all gone: nobody can wait for them any more.
+      for (auto it = impl_->pending.begin(); it != impl_->pending.end();) {
+        it = it->second.expired() ? impl_->pending.erase(it) : std::next(it);
+      }
+    }
   }
   job.target_ = target;
   bus::JobRequest req;
@@ -441,8 +504,12 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
   req.kind(kind);
   req.job_json(job_json);
   req.deadline_s(options.deadline_s);
+  // The request goes out first; answered instances are released after it (off the
+  // request's path), or before a second attempt when the writer's instance limit was reached.
+  bool written = impl_->request_writer->write(&req);
   impl_->ReleaseAnswered();
-  if (!impl_->request_writer->write(&req)) {
+  if (!written) written = impl_->request_writer->write(&req);
+  if (!written) {
     std::lock_guard<std::mutex> lock(impl_->mu);
     impl_->pending.erase(job.id_);
     job.pending_ = std::make_shared<Job::Pending>();
@@ -518,45 +585,19 @@ bool Client::Cancel(const JobId& id, const std::string& target, std::chrono::mil
 }
 
 std::optional<Outcome> Client::Lookup(const JobId& id, std::chrono::milliseconds timeout) {
-  bus::JobResult key;
-  std::copy(id.begin(), id.end(), key.job_id().begin());
-  const auto deadline = Clock::now() + timeout;
-  do {
-    const fdds::InstanceHandle_t h = impl_->result_reader->lookup_instance(&key);
-    if (h != fdds::HANDLE_NIL) {
-      fdds::LoanableSequence<bus::JobResult> data;
-      fdds::SampleInfoSeq infos;
-      if (impl_->result_reader->read_instance(data, infos, 1, h) == ReturnCode::RETCODE_OK) {
-        std::optional<Outcome> out;
-        if (infos.length() > 0 && infos[0].valid_data) out = FromSample(data[0]);
-        impl_->result_reader->return_loan(data, infos);
-        if (out) return out;
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  } while (Clock::now() < deadline);
-  return std::nullopt;
+  std::unique_lock<std::mutex> lock(impl_->seen_mu);
+  const Outcome* o = nullptr;
+  impl_->seen_cv.wait_for(lock, timeout, [&] { return (o = impl_->results.Get(id)) != nullptr; });
+  if (o == nullptr) return std::nullopt;
+  return *o;
 }
 
 std::optional<Status> Client::LookupStatus(const JobId& id, std::chrono::milliseconds timeout) {
-  bus::JobStatus key;
-  std::copy(id.begin(), id.end(), key.job_id().begin());
-  const auto deadline = Clock::now() + timeout;
-  do {
-    const fdds::InstanceHandle_t h = impl_->status_reader->lookup_instance(&key);
-    if (h != fdds::HANDLE_NIL) {
-      fdds::LoanableSequence<bus::JobStatus> data;
-      fdds::SampleInfoSeq infos;
-      if (impl_->status_reader->read_instance(data, infos, 1, h) == ReturnCode::RETCODE_OK) {
-        std::optional<Status> out;
-        if (infos.length() > 0 && infos[0].valid_data) out = FromSample(data[0]);
-        impl_->status_reader->return_loan(data, infos);
-        if (out) return out;
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  } while (Clock::now() < deadline);
-  return std::nullopt;
+  std::unique_lock<std::mutex> lock(impl_->seen_mu);
+  const Status* st = nullptr;
+  impl_->seen_cv.wait_for(lock, timeout, [&] { return (st = impl_->statuses.Get(id)) != nullptr; });
+  if (st == nullptr) return std::nullopt;
+  return *st;
 }
 
 Outcome Job::Wait(std::chrono::milliseconds timeout) const {
