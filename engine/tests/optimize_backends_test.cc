@@ -1,6 +1,11 @@
 // Every backend on problems whose optimum is known; statuses, cancel, Ipopt's derivative checker.
+#include <dlfcn.h>
+
+#include <coin/IpUtils.hpp>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -255,6 +260,43 @@ TEST(IpoptBackend, ConcurrentTrialsMatchSequentialOnes) {
       EXPECT_LT(one.summary.j_max, 1.46);  // every start at the best design, 1.44993
     }
   }
+}
+
+// A thread reuses its Ipopt application between solves with the same options: a solve after
+// another one on the same thread equals the same solve on a fresh thread, bit for bit.
+TEST(IpoptBackend, ReusedApplicationGivesTheSameTrialAsAFreshOne) {
+  for (const char* formulation : {"strict", "relaxed"}) {
+    OptimizeSpec s = Read(PendulumSpec("[1,2]", "loose", formulation));
+    auto backend = MakeBackend(BackendKind::kIpopt);
+    const Eigen::VectorXd start = RandomStart(s.problem, 1, 5);
+    TrialResult fresh;
+    std::thread([&] { fresh = Optimize(s.problem, *backend, s.solver, start, JobContext()); }).join();
+    Optimize(s.problem, *backend, s.solver, RandomStart(s.problem, 1, 4), JobContext());
+    const TrialResult reused = Optimize(s.problem, *backend, s.solver, start, JobContext());
+    EXPECT_EQ(fresh.solve.raw_status, reused.solve.raw_status) << formulation;
+    EXPECT_EQ(fresh.solve.iterations, reused.solve.iterations) << formulation;
+    EXPECT_EQ(fresh.solve.evaluations, reused.solve.evaluations) << formulation;
+    EXPECT_EQ(fresh.figures.j_comp, reused.figures.j_comp) << formulation;
+    EXPECT_TRUE(fresh.parameters == reused.parameters) << formulation;
+    EXPECT_GT(fresh.solve.iterations, 0) << formulation;
+  }
+}
+
+// ipopt_backend.cc replaces libipopt's getrusage-based Ipopt::CpuTime / SysTime; the
+// definitions that symbol lookup finds (and so libipopt's PLT calls) must be the program's.
+TEST(IpoptBackend, IpoptClockIsTheEnginesNotLibipopts) {
+  for (const char* name : {"_ZN5Ipopt7CpuTimeEv", "_ZN5Ipopt7SysTimeEv"}) {
+    void* found = dlsym(RTLD_DEFAULT, name);
+    ASSERT_NE(found, nullptr) << name;
+    Dl_info info{};
+    ASSERT_NE(dladdr(found, &info), 0) << name;
+    ASSERT_NE(info.dli_fname, nullptr) << name;
+    EXPECT_EQ(std::string(info.dli_fname).find("libipopt"), std::string::npos) << name << " from " << info.dli_fname;
+  }
+  EXPECT_EQ(Ipopt::SysTime(), 0.0);
+  const double a = Ipopt::CpuTime(), b = Ipopt::CpuTime();
+  EXPECT_GT(a, 0.0);
+  EXPECT_GE(b, a);  // monotonic
 }
 
 }  // namespace

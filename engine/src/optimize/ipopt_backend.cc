@@ -1,13 +1,36 @@
 // Ipopt (interior point) with exact first derivatives and an L-BFGS Hessian.
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
+#include <coin/IpUtils.hpp>
+#include <time.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <mutex>
 
 #include "optimize/backends.h"
 #include "optimize/dense_ma27.h"
+
+// Ipopt 3.11 times every step of its algorithm (TimedTask: CpuTime() and SysTime() at each
+// start and end, ~700 calls per iteration) with getrusage(RUSAGE_SELF), a system call that sums
+// the CPU time of every thread of the process: ~0.5 us each, 40 % of a 7 ms trial. These
+// definitions take the place of libipopt's exported ones (its calls go through the PLT and the
+// program's definition comes first in symbol lookup; ipopt_backend_test checks that they are
+// the ones in effect). CpuTime reads the monotonic clock (vDSO, no system call): Ipopt uses it
+// for its timing statistics and for max_cpu_time, which we set to the solve's time limit, a
+// wall-clock limit that the StopWatch enforces as well (process CPU time was also the wrong
+// measure for one trial among several threads). SysTime, used only in the statistics, is 0.
+// The iterates do not depend on either.
+namespace Ipopt {
+__attribute__((visibility("default"))) Number CpuTime() {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<Number>(t.tv_sec) + 1e-9 * static_cast<Number>(t.tv_nsec);
+}
+__attribute__((visibility("default"))) Number SysTime() { return 0; }
+}  // namespace Ipopt
 
 namespace modeshaper::optimize::internal {
 namespace {
@@ -217,6 +240,66 @@ std::string RawStatus(Ipopt::ApplicationReturnStatus s) {
   }
 }
 
+void SetOptions(Ipopt::OptionsList& opts, const IpoptOptions& o, bool gauss_newton, double time_limit_s) {
+  opts.SetIntegerValue("print_level", o.output_file.empty() ? 0 : 5);
+  opts.SetStringValue("sb", "yes");
+  if (!o.output_file.empty()) {
+    opts.SetStringValue("output_file", o.output_file);
+    opts.SetIntegerValue("file_print_level", 5);
+  }
+  if (gauss_newton) {
+    opts.SetStringValue("hessian_approximation", "exact");
+  } else {
+    opts.SetStringValue("hessian_approximation", "limited-memory");
+    opts.SetIntegerValue("limited_memory_max_history", o.lbfgs_memory);
+  }
+  opts.SetNumericValue("tol", o.tolerance);
+  opts.SetNumericValue("constr_viol_tol", o.constraint_tolerance);
+  opts.SetIntegerValue("max_iter", o.max_iterations);
+  opts.SetNumericValue("acceptable_tol", o.acceptable_tolerance);
+  opts.SetIntegerValue("acceptable_iter", o.acceptable_iterations);
+  opts.SetStringValue("mu_strategy", "adaptive");
+  if (time_limit_s > 0) opts.SetNumericValue("max_cpu_time", time_limit_s);
+  if (o.derivative_test) {
+    opts.SetStringValue("derivative_test", "first-order");
+    opts.SetNumericValue("derivative_test_perturbation", 1e-7);
+    opts.SetNumericValue("derivative_test_tol", 1e-4);
+  }
+}
+
+// An initialized application for the dense KKT solver. Creating one registers Ipopt's few
+// hundred options and Initialize() reads them; a thread keeps its last application and reuses
+// it while the options are the same (OptimizeTNLP builds a fresh algorithm, data and NLP
+// adapter on every call, so nothing of the previous solve carries over; the application keeps
+// the previous solve's objects, unused, until the next call or the thread's exit). Solves with
+// a log file or the derivative checker get an application of their own.
+Ipopt::SmartPtr<Ipopt::IpoptApplication> DenseApplication(const IpoptOptions& o, bool gauss_newton, double time_limit_s,
+                                                          Ipopt::ApplicationReturnStatus* status) {
+  const bool reusable = o.output_file.empty() && !o.derivative_test;
+  char key[256];
+  std::snprintf(key, sizeof key, "%d %d %a %a %d %a %d %a", gauss_newton ? 1 : 0, o.lbfgs_memory, o.tolerance,
+                o.constraint_tolerance, o.max_iterations, o.acceptable_tolerance, o.acceptable_iterations,
+                time_limit_s > 0 ? time_limit_s : 0.0);
+  struct Cached {
+    std::string key;
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  };
+  thread_local Cached cached;
+  if (reusable && Ipopt::IsValid(cached.app) && cached.key == key) {
+    *status = Ipopt::Solve_Succeeded;
+    return cached.app;
+  }
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  SetOptions(*app->Options(), o, gauss_newton, time_limit_s);
+  UseDenseMa27(*app->Options());
+  *status = app->Initialize();
+  if (reusable && *status == Ipopt::Solve_Succeeded) {
+    cached.key = key;
+    cached.app = app;
+  }
+  return app;
+}
+
 class IpoptBackend : public Backend {
  public:
   BackendKind kind() const override { return BackendKind::kIpopt; }
@@ -229,40 +312,13 @@ class IpoptBackend : public Backend {
     StopWatch watch(ctx, options.time_limit_s);
     const bool gauss_newton = o.hessian == IpoptOptions::Hessian::kGaussNewton && nlp.gauss_newton();
     Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(nlp, x0, watch, gauss_newton, o);
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    auto& opts = *app->Options();
-    opts.SetIntegerValue("print_level", o.output_file.empty() ? 0 : 5);
-    opts.SetStringValue("sb", "yes");
-    if (!o.output_file.empty()) {
-      opts.SetStringValue("output_file", o.output_file);
-      opts.SetIntegerValue("file_print_level", 5);
-    }
-    if (gauss_newton) {
-      opts.SetStringValue("hessian_approximation", "exact");
-    } else {
-      opts.SetStringValue("hessian_approximation", "limited-memory");
-      opts.SetIntegerValue("limited_memory_max_history", o.lbfgs_memory);
-    }
-    opts.SetNumericValue("tol", o.tolerance);
-    opts.SetNumericValue("constr_viol_tol", o.constraint_tolerance);
-    opts.SetIntegerValue("max_iter", o.max_iterations);
-    opts.SetNumericValue("acceptable_tol", o.acceptable_tolerance);
-    opts.SetIntegerValue("acceptable_iter", o.acceptable_iterations);
-    opts.SetStringValue("mu_strategy", "adaptive");
-    if (options.time_limit_s > 0) opts.SetNumericValue("max_cpu_time", options.time_limit_s);
-    if (o.derivative_test) {
-      opts.SetStringValue("derivative_test", "first-order");
-      opts.SetNumericValue("derivative_test_perturbation", 1e-7);
-      opts.SetNumericValue("derivative_test_tol", 1e-4);
-    }
     Ipopt::ApplicationReturnStatus s;
     if (nlp.variables() + nlp.constraints() <= kDenseMa27MaxOrder) {
       // KKT systems of this size go to the dense LDL^T behind Ipopt's MA27 entry points
-      // (dense_ma27.h): reentrant and without MUMPS' per-call overhead.
-      UseDenseMa27(opts);
-      s = app->Initialize();
+      // (dense_ma27.h): reentrant and without MUMPS' per-call overhead. The application is
+      // reused by the thread's next solve with the same options (see DenseApplication).
+      Ipopt::SmartPtr<Ipopt::IpoptApplication> app = DenseApplication(o, gauss_newton, options.time_limit_s, &s);
       if (s == Ipopt::Solve_Succeeded) s = app->OptimizeTNLP(adapter);
-      app = nullptr;
     } else {
       // Ipopt 3.11 with Debian's sequential MUMPS is not reentrant (two concurrent solves
       // crashed here): one MUMPS solve at a time.
@@ -270,6 +326,8 @@ class IpoptBackend : public Backend {
       // the lock too: a concurrent release aborted MUMPS ("Instance Error 1 in DMUMPS_F77").
       static std::mutex mumps;
       std::lock_guard<std::mutex> lock(mumps);
+      Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+      SetOptions(*app->Options(), o, gauss_newton, options.time_limit_s);
       s = app->Initialize();
       if (s == Ipopt::Solve_Succeeded) s = app->OptimizeTNLP(adapter);
       app = nullptr;
