@@ -219,9 +219,11 @@ TEST(IpoptBackend, DerivativeCheckerFindsNoErrorsOnThePendulum) {
 
 // Trial 16 of the seed-1 strict loose study creeps along the eigenvalue constraint's edge
 // (backtracked steps, slightly infeasible) to max_iter without the crawl rule; with it Ipopt
-// stops early as "crawling" (iteration_limit) and the polish finishes the design.
+// stops early as "crawling" (iteration_limit) and the polish finishes the design. (With
+// Ipopt's quality-function mu oracle, the strict formulation's default before probing.)
 TEST(IpoptBackend, CrawlRuleHandsACreepingSolveToThePolish) {
   OptimizeSpec s = Read(PendulumSpec("[1,2]", "loose", "strict"));
+  s.solver.ipopt.mu_oracle = IpoptOptions::MuOracle::kQualityFunction;
   auto backend = MakeBackend(BackendKind::kIpopt);
   const Eigen::VectorXd start = RandomStart(s.problem, 1, 16);
   const TrialResult crawl = Optimize(s.problem, *backend, s.solver, start, JobContext());
@@ -279,6 +281,27 @@ TEST(IpoptBackend, ReusedApplicationGivesTheSameTrialAsAFreshOne) {
     EXPECT_EQ(fresh.figures.j_comp, reused.figures.j_comp) << formulation;
     EXPECT_TRUE(fresh.parameters == reused.parameters) << formulation;
     EXPECT_GT(fresh.solve.iterations, 0) << formulation;
+  }
+}
+
+// mu_oracle auto is probing for the strict formulation and the quality function for the
+// relaxed one: the same trials as asking for those, and not the same as the other oracle.
+TEST(IpoptBackend, AutoMuOracleFollowsTheFormulation) {
+  using MuOracle = IpoptOptions::MuOracle;
+  for (const char* formulation : {"strict", "relaxed"}) {
+    OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", formulation));
+    auto backend = MakeBackend(BackendKind::kIpopt);
+    const Eigen::VectorXd start = RandomStart(s.problem, 1, 2);
+    ASSERT_EQ(s.solver.ipopt.mu_oracle, MuOracle::kAuto);
+    const TrialResult automatic = Optimize(s.problem, *backend, s.solver, start, JobContext());
+    const bool strict = std::string(formulation) == "strict";
+    s.solver.ipopt.mu_oracle = strict ? MuOracle::kProbing : MuOracle::kQualityFunction;
+    const TrialResult same = Optimize(s.problem, *backend, s.solver, start, JobContext());
+    s.solver.ipopt.mu_oracle = strict ? MuOracle::kQualityFunction : MuOracle::kProbing;
+    const TrialResult other = Optimize(s.problem, *backend, s.solver, start, JobContext());
+    EXPECT_EQ(automatic.solve.evaluations, same.solve.evaluations) << formulation;
+    EXPECT_EQ(automatic.figures.j_comp, same.figures.j_comp) << formulation;
+    EXPECT_NE(automatic.solve.evaluations, other.solve.evaluations) << formulation;
   }
 }
 

@@ -84,6 +84,19 @@ TEST(OptimizeKind, ReadsThePatternSearchStallRule) {
   ExpectError(bad, "invalid_spec", "/spec/backend");
 }
 
+TEST(OptimizeKind, ReadsTheIpoptMuOracle) {
+  using MuOracle = optimize::IpoptOptions::MuOracle;
+  EXPECT_EQ(optimize::testing::Read(PendulumSpec("[1,2]", "tight", "strict", R"("ipopt")")).solver.ipopt.mu_oracle, MuOracle::kAuto);
+  EXPECT_EQ(optimize::testing::Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "ipopt", "mu_oracle": "probing"})"))
+                .solver.ipopt.mu_oracle,
+            MuOracle::kProbing);
+  EXPECT_EQ(optimize::testing::Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "ipopt", "mu_oracle": "quality_function"})"))
+                .solver.ipopt.mu_oracle,
+            MuOracle::kQualityFunction);
+  ExpectError(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "ipopt", "mu_oracle": "loqo"})"), "invalid_spec",
+              "/spec/backend/mu_oracle");
+}
+
 TEST(OptimizeKind, RunsAStudyAndReportsEveryTrial) {
   Json s = PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "max_evaluations": 3000})");
   const Json r = RunOptimize(s);

@@ -259,6 +259,7 @@ void SetOptions(Ipopt::OptionsList& opts, const IpoptOptions& o, bool gauss_newt
   opts.SetNumericValue("acceptable_tol", o.acceptable_tolerance);
   opts.SetIntegerValue("acceptable_iter", o.acceptable_iterations);
   opts.SetStringValue("mu_strategy", "adaptive");
+  opts.SetStringValue("mu_oracle", o.mu_oracle == IpoptOptions::MuOracle::kProbing ? "probing" : "quality-function");
   if (time_limit_s > 0) opts.SetNumericValue("max_cpu_time", time_limit_s);
   if (o.derivative_test) {
     opts.SetStringValue("derivative_test", "first-order");
@@ -277,7 +278,7 @@ Ipopt::SmartPtr<Ipopt::IpoptApplication> DenseApplication(const IpoptOptions& o,
                                                           Ipopt::ApplicationReturnStatus* status) {
   const bool reusable = o.output_file.empty() && !o.derivative_test;
   char key[256];
-  std::snprintf(key, sizeof key, "%d %d %a %a %d %a %d %a", gauss_newton ? 1 : 0, o.lbfgs_memory, o.tolerance,
+  std::snprintf(key, sizeof key, "%d %d %d %a %a %d %a %d %a", gauss_newton ? 1 : 0, static_cast<int>(o.mu_oracle), o.lbfgs_memory, o.tolerance,
                 o.constraint_tolerance, o.max_iterations, o.acceptable_tolerance, o.acceptable_iterations,
                 time_limit_s > 0 ? time_limit_s : 0.0);
   struct Cached {

@@ -133,7 +133,14 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
 TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOptions& options,
                   const Eigen::VectorXd& start, const JobContext& ctx) {
   TrialResult t;
-  backend.Solve(nlp, nlp.FromParameters(start), options, ctx, &t.solve);
+  if (options.ipopt.mu_oracle == IpoptOptions::MuOracle::kAuto) {
+    SolverOptions resolved = options;
+    resolved.ipopt.mu_oracle = nlp.problem().formulation == Formulation::kStrict ? IpoptOptions::MuOracle::kProbing
+                                                                                 : IpoptOptions::MuOracle::kQualityFunction;
+    backend.Solve(nlp, nlp.FromParameters(start), resolved, ctx, &t.solve);
+  } else {
+    backend.Solve(nlp, nlp.FromParameters(start), options, ctx, &t.solve);
+  }
   if (t.solve.status != SolveStatus::kCancelled) Polish(nlp, options.polish_iterations, ctx, &t.solve);
   t.parameters = nlp.ToParameters(t.solve.x);
   t.figures = Figures(nlp.problem(), t.parameters);

@@ -189,7 +189,7 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
   if (name == "ipopt") {
     s->backend = BackendKind::kIpopt;
     if (is_object) {
-      b->OnlyKeys({"name", "hessian", "tolerance", "constraint_tolerance", "max_iterations", "lbfgs_memory"});
+      b->OnlyKeys({"name", "hessian", "tolerance", "constraint_tolerance", "max_iterations", "lbfgs_memory", "mu_oracle"});
       if (b->Has("hessian")) {
         const std::string h = b->String("hessian");
         if (h == "gauss_newton") o.ipopt.hessian = IpoptOptions::Hessian::kGaussNewton;
@@ -200,6 +200,13 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
       o.ipopt.constraint_tolerance = b->Number("constraint_tolerance", o.ipopt.constraint_tolerance);
       o.ipopt.max_iterations = static_cast<int>(b->IntegerIn("max_iterations", 0, 1000000, o.ipopt.max_iterations));
       o.ipopt.lbfgs_memory = static_cast<int>(b->IntegerIn("lbfgs_memory", 1, 1000, o.ipopt.lbfgs_memory));
+      if (b->Has("mu_oracle")) {
+        const std::string m = b->String("mu_oracle");
+        if (m == "auto") o.ipopt.mu_oracle = IpoptOptions::MuOracle::kAuto;
+        else if (m == "quality_function") o.ipopt.mu_oracle = IpoptOptions::MuOracle::kQualityFunction;
+        else if (m == "probing") o.ipopt.mu_oracle = IpoptOptions::MuOracle::kProbing;
+        else b->At("mu_oracle").Fail("unknown mu_oracle '" + m + "' (known: auto, quality_function, probing)");
+      }
     }
   } else if (name == "pattern_search") {
     s->backend = BackendKind::kPatternSearch;

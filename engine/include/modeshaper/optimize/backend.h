@@ -44,6 +44,12 @@ struct IpoptOptions {
   double acceptable_tolerance = 1e-4; // Ipopt `acceptable_tol` (its default 1e-6)
   int acceptable_iterations = 5;      // Ipopt `acceptable_iter` (its default 15)
   int lbfgs_memory = 6;               // Ipopt `limited_memory_max_history`
+  // Ipopt `mu_oracle` of its adaptive barrier update. kAuto: probing (Mehrotra's predictor)
+  // for the strict formulation, Ipopt's default quality function otherwise; on the ch. VI
+  // pendulum's 100-trial rows probing halved the strict rows' evaluations with as good or
+  // better J, and made the relaxed loose row much worse (docs/benchmarks.md, optimize).
+  enum class MuOracle { kAuto, kQualityFunction, kProbing };
+  MuOracle mu_oracle = MuOracle::kAuto;
   bool derivative_test = false;       // Ipopt's first-order derivative checker
   std::string output_file;            // Ipopt's log (derivative checker report), "" = none
 };
