@@ -121,12 +121,36 @@ Eigen::MatrixXd DesignNlp::ReducedJacobian(const Eigen::SparseMatrix<double>& ja
 
 Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eigen::MatrixXcd& xs) const {
   // dR(i, c)/dy = sum_k dA(i, k)/dy X(k, c): block i of day's rows, times X^T.
+  // In real arithmetic (day is real): rows = Xr^T D_i + j Xi^T D_i and Re(rows^H rows) =
+  // Re^T Re + Im^T Im, each sum in the order of the complex products it replaces.
   const auto n = xs.rows();
+  const auto m = xs.cols();
   const auto ny = day.cols();
+  const Eigen::MatrixXd xr = xs.real(), xi = xs.imag();
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(ny, ny);
+  Eigen::MatrixXd re(m, ny), im(m, ny);
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::MatrixXcd rows = xs.transpose() * day.middleRows(i * n, n).cast<std::complex<double>>();
-    h.noalias() += (rows.adjoint() * rows).real();
+    for (Eigen::Index b = 0; b < ny; ++b)
+      for (Eigen::Index c = 0; c < m; ++c) {
+        double sr = 0, si = 0;
+        for (Eigen::Index k = 0; k < n; ++k) {
+          const double d = day(i * n + k, b);
+          sr += xr(k, c) * d;
+          si += xi(k, c) * d;
+        }
+        re(c, b) = sr;
+        im(c, b) = si;
+      }
+    for (Eigen::Index b = 0; b < ny; ++b)
+      for (Eigen::Index a = b; a < ny; ++a) {  // symmetric: the products commute exactly
+        double rr = 0, ii = 0;
+        for (Eigen::Index c = 0; c < m; ++c) {
+          rr += re(c, a) * re(c, b);
+          ii += im(c, a) * im(c, b);
+        }
+        h(a, b) += rr + ii;
+        if (a != b) h(b, a) = h(a, b);
+      }
   }
   return h;
 }
