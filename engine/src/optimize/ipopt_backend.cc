@@ -15,7 +15,7 @@
 
 // Ipopt 3.11 times every step of its algorithm (TimedTask: CpuTime() and SysTime() at each
 // start and end, ~700 calls per iteration) with getrusage(RUSAGE_SELF), a system call that sums
-// the CPU time of every thread of the process: ~0.5 us each, 40 % of a 7 ms trial. These
+// the CPU time of every thread of the process: ~0.5 us each, ~3 ms of a 7 ms strict trial. These
 // definitions take the place of libipopt's exported ones (its calls go through the PLT and the
 // program's definition comes first in symbol lookup; ipopt_backend_test checks that they are
 // the ones in effect). CpuTime reads the monotonic clock (vDSO, no system call): Ipopt uses it
