@@ -32,6 +32,12 @@ std::vector<std::string> InputNames(const std::string& prefix, const std::vector
 
 }  // namespace
 
+std::vector<InputInfo> PlantModel::input_info() const {
+  std::vector<InputInfo> out;
+  for (int c = 1; c <= inputs(); ++c) out.push_back({"u" + std::to_string(c), ""});
+  return out;
+}
+
 int PlantModel::physical_count() const {
   const auto& ps = parameters();
   return static_cast<int>(std::count_if(ps.begin(), ps.end(),
@@ -74,7 +80,7 @@ CavityChain::CavityChain(int cavities, std::vector<int> pumped) : n_(cavities), 
   for (int i = 1; i <= n_; ++i)
     params_.push_back(Phys("L" + std::to_string(i), "m", "length of tube " + std::to_string(i)));
   params_.push_back(Phys("eta", "Pa*s", "dynamic viscosity of the fluid"));
-  AddGains(&params_, InputNames("pump", pumped_));
+  AddGains(&params_, InputNames("pump", pumped_), "m^3/s");
 }
 
 Eigen::VectorXd CavityChain::DefaultParameters() const {
@@ -96,7 +102,7 @@ MassChain::MassChain(int masses, std::vector<int> actuated) : n_(masses), actuat
   for (int i = 1; i <= n_; ++i)
     params_.push_back(Phys("c" + std::to_string(i), "N*s/m",
                            i == 1 ? "damper from the wall to mass 1" : "damper between masses " + std::to_string(i - 1) + " and " + std::to_string(i)));
-  AddGains(&params_, InputNames("force", actuated_));
+  AddGains(&params_, InputNames("force", actuated_), "N");
 }
 
 Eigen::VectorXd MassChain::DefaultParameters() const {
@@ -121,7 +127,7 @@ PendulumChain::PendulumChain(int links, std::vector<int> actuated, PendulumActua
   if (dampers_)
     for (int i = 1; i <= n_; ++i)
       params_.push_back(Phys("c" + std::to_string(i), "N*m*s/rad", "rotational damper at joint " + std::to_string(i)));
-  AddGains(&params_, InputNames(mode_ == PendulumActuation::kLink ? "torque_link" : "torque_joint", actuated_));
+  AddGains(&params_, InputNames(mode_ == PendulumActuation::kLink ? "torque_link" : "torque_joint", actuated_), "N*m");
 }
 
 Eigen::VectorXd PendulumChain::DefaultParameters() const {
@@ -140,7 +146,7 @@ SinglePendulum::SinglePendulum(bool actuated, double gravity) : actuated_(actuat
   params_ = {Phys("m", "kg", "mass"), Phys("l", "m", "pivot to centre of mass"),
              Phys("I", "kg*m^2", "inertia about the pivot"), Phys("k", "N*m/rad", "joint spring"),
              Phys("c", "N*m*s/rad", "joint damper")};
-  if (actuated_) AddGains(&params_, {"torque"});
+  if (actuated_) AddGains(&params_, {"torque"}, "N*m");
 }
 
 Eigen::VectorXd SinglePendulum::DefaultParameters() const {

@@ -107,8 +107,11 @@ class PhysicalModel : public PlantModel {
 
  protected:
   // Appends K1..K(m*n) (row-major) after the physical parameters.
-  void AddGains(std::vector<Parameter>* params, const std::vector<std::string>& input_names) const {
+  // Also records the inputs' names and unit for input_info().
+  void AddGains(std::vector<Parameter>* params, const std::vector<std::string>& input_names,
+                const std::string& input_unit) {
     const int n = states();
+    for (const auto& in : input_names) inputs_.push_back({in, input_unit});
     int idx = 1;
     for (const auto& in : input_names) {
       for (int j = 0; j < n; ++j) {
@@ -122,7 +125,11 @@ class PhysicalModel : public PlantModel {
     }
   }
 
+ public:
+  std::vector<InputInfo> input_info() const override { return inputs_; }
+
  private:
+  std::vector<InputInfo> inputs_;
   static void MakeCoherent(MatT<AutoDiff>* m, int np) {
     for (Eigen::Index i = 0; i < m->rows(); ++i)
       for (Eigen::Index j = 0; j < m->cols(); ++j)

@@ -85,6 +85,8 @@ Json ResultJson(const Parsed& p, const realize::RealizeReport& r) {
   }
   Json mismatched = Json::array();
   for (int e : r.mismatched_fixed_entries) mismatched.push_back({e / m.states() + 1, e % m.states() + 1});
+  Json design = models::ModelJson(m, r.parameters);
+  design["structure"] = models::ModelStructureJson(m, r.parameters);
   Json gains = Json::array();
   for (int i = m.physical_count(); i < m.parameter_count(); ++i) gains.push_back(r.parameters(i));
   return {{"status", ToString(r.status)},
@@ -94,7 +96,7 @@ Json ResultJson(const Parsed& p, const realize::RealizeReport& r) {
           {"gain_effort", r.gain_effort},
           {"residual", r.residual},
           {"tolerance", p.options.tolerance},
-          {"design", models::ModelJson(m, r.parameters)},
+          {"design", design},
           {"gains", gains},
           {"active_bounds", active},
           {"mismatched_fixed_entries", mismatched},

@@ -27,6 +27,7 @@ System ReadSystem(const Reader& spec) {
   s.a = m.model->ClosedLoop(m.parameters);
   s.b = m.model->InputMatrix(m.parameters);
   s.model = models::ModelJson(*m.model, m.parameters);
+  s.model["structure"] = models::ModelStructureJson(*m.model, m.parameters);
   return s;
 }
 

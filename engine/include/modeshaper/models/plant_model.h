@@ -41,6 +41,11 @@ struct StateInfo {
   bool kinematic = false;  // its row of A~ is a fixed kinematic identity (d pos/dt = vel)
 };
 
+struct InputInfo {
+  std::string name;    // "force2", "torque_link1", "pump3": the input column of B
+  std::string unit;    // SI unit of the input u
+};
+
 struct Derivatives {
   Eigen::MatrixXd a;                       // A~(p), N x N
   Eigen::SparseMatrix<double> jacobian;    // d vec(A~) / dp, (N*N) x P, vec row-major: i*N + j
@@ -53,6 +58,8 @@ class PlantModel {
   virtual std::string type() const = 0;
   int states() const { return static_cast<int>(state_info().size()); }
   virtual int inputs() const = 0;
+  // One per column of B; the default names them u1..um without a unit.
+  virtual std::vector<InputInfo> input_info() const;
   virtual const std::vector<StateInfo>& state_info() const = 0;
   virtual const std::vector<Parameter>& parameters() const = 0;
   int parameter_count() const { return static_cast<int>(parameters().size()); }
@@ -84,6 +91,13 @@ struct ModelInstance {
 };
 ModelInstance ReadModel(const Reader& r);
 Json ModelJson(const PlantModel& m, const Eigen::VectorXd& p);  // parameters by name, A~, B
+// The structure of A~ at p for results (docs/models.md): state layout, input columns, each
+// entry's class (free, fixed with its value, tied by a reduced linear equality to other
+// entries), from FreeEntries() and assign::StructureFromModel. Tie analysis is skipped (and
+// said so) when the dense Jacobian would exceed kStructureDenseLimit doubles, or when the
+// model's equalities contradict each other.
+inline constexpr double kStructureDenseLimit = 4e6;
+Json ModelStructureJson(const PlantModel& m, const Eigen::VectorXd& p);
 std::vector<std::string> ModelTypes();
 
 }  // namespace modeshaper::models
