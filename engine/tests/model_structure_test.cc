@@ -194,6 +194,12 @@ TEST(ModelStructure, LargeModelsSaySoInsteadOfAnalysingTies) {
   EXPECT_FALSE(s["ties"]["reason"].get<std::string>().empty());
   EXPECT_EQ(s["counts"]["tied"], 0);
   EXPECT_EQ(s["counts"]["fixed"].get<int>() + s["counts"]["free"].get<int>(), 120 * 120);
+  // 60 states, 3 600 entries x 240 parameters: the elimination over its 1 568 equalities took
+  // 8 s in simulate, so it is above the limit too.
+  ModelInstance pendulum = Make({{"type", "pendulum_chain"}, {"links", 30}, {"actuated", {1, 2}}});
+  const Json p = ModelStructureJson(*pendulum.model, pendulum.parameters);
+  EXPECT_FALSE(p["ties"]["computed"].get<bool>());
+  EXPECT_EQ(p["counts"]["fixed"].get<int>() + p["counts"]["free"].get<int>(), 60 * 60);
 }
 
 TEST(ModelStructure, SimulateAndRealizeResultsCarryIt) {

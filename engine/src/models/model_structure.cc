@@ -21,10 +21,13 @@ Json Entry(int row_major, int n) { return Json::array({row_major / n + 1, row_ma
 // Reduced row echelon form of equality * a_free = rhs: each row solved for its pivot (the
 // first remaining free entry, row-major), the pivot's column zero in every other row.
 // `sources` tracks which of the structure's equalities each reduced row combines.
+// Row-major: the elimination works on whole rows.
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
 struct Reduced {
-  Eigen::MatrixXd e;
+  RowMatrix e;
   Eigen::VectorXd rhs;
-  Eigen::MatrixXd sources;  // reduced rows x original rows
+  RowMatrix sources;  // reduced rows x original rows
   std::vector<int> pivot;   // position in `free` of each row's pivot
 };
 
@@ -33,7 +36,7 @@ Reduced ReducedEchelon(const assign::AffineStructure& s) {
   r.e = s.equality;
   r.rhs = s.rhs;
   const Eigen::Index rows = r.e.rows(), cols = r.e.cols();
-  r.sources = Eigen::MatrixXd::Identity(rows, rows);
+  r.sources = RowMatrix::Identity(rows, rows);
   const double scale = rows > 0 && cols > 0 ? std::max(1.0, r.e.cwiseAbs().maxCoeff()) : 1.0;
   Eigen::Index row = 0;
   for (Eigen::Index col = 0; col < cols && row < rows; ++col) {

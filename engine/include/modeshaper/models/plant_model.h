@@ -96,7 +96,7 @@ Json ModelJson(const PlantModel& m, const Eigen::VectorXd& p);  // parameters by
 // entries), from FreeEntries() and assign::StructureFromModel. Tie analysis is skipped (and
 // said so) when the dense Jacobian would exceed kStructureDenseLimit doubles, or when the
 // model's equalities contradict each other.
-inline constexpr double kStructureDenseLimit = 4e6;
+inline constexpr double kStructureDenseLimit = 3e5;
 Json ModelStructureJson(const PlantModel& m, const Eigen::VectorXd& p);
 std::vector<std::string> ModelTypes();
 
