@@ -1,5 +1,7 @@
 #include "modeshaper/io/file_refs.h"
 
+#include "modeshaper/io/reader.h"
+
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -10,16 +12,6 @@ namespace {
 
 constexpr int kMaxDepth = 8;
 constexpr std::uintmax_t kMaxBytes = std::uintmax_t{1} << 30;
-
-std::string PointerToken(const std::string& key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~') out += "~0";
-    else if (c == '/') out += "~1";
-    else out += c;
-  }
-  return out;
-}
 
 [[noreturn]] void Fail(const std::string& path, const std::string& message) {
   throw JobError(ErrorCode::kInvalidSpec, path, path + ": " + message);
@@ -67,7 +59,7 @@ void Resolve(Json& node, const std::filesystem::path& base, const std::string& p
     node["csv"] = ReadFile(file, at);
     node.erase("csv_file");
   }
-  for (auto& [key, value] : node.items()) Resolve(value, base, path + "/" + PointerToken(key), depth);
+  for (auto& [key, value] : node.items()) Resolve(value, base, path + "/" + EscapePointerToken(key), depth);
 }
 
 }  // namespace

@@ -6,16 +6,6 @@
 namespace modeshaper {
 namespace {
 
-std::string EscapePointer(std::string_view key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~') out += "~0";
-    else if (c == '/') out += "~1";
-    else out += c;
-  }
-  return out;
-}
-
 std::string TypeName(const Json& j) { return j.type_name(); }
 
 double FiniteOrFail(const Reader& r, double v) {
@@ -24,6 +14,16 @@ double FiniteOrFail(const Reader& r, double v) {
 }
 
 }  // namespace
+
+std::string EscapePointerToken(std::string_view key) {
+  std::string out;
+  for (char c : key) {
+    if (c == '~') out += "~0";
+    else if (c == '/') out += "~1";
+    else out += c;
+  }
+  return out;
+}
 
 void Reader::Fail(std::string message, ErrorCode code) const {
   throw JobError(code, path_, (path_.empty() ? std::string("job") : path_) + ": " + message);
@@ -37,16 +37,16 @@ Reader Reader::At(std::string_view key) const {
   if (!value_->is_object()) Fail("expected an object, got " + TypeName(*value_));
   auto it = value_->find(key);
   if (it == value_->end()) {
-    Reader(*value_, path_ + "/" + EscapePointer(key)).Fail("is required");
+    Reader(*value_, path_ + "/" + EscapePointerToken(key)).Fail("is required");
   }
-  return Reader(*it, path_ + "/" + EscapePointer(key));
+  return Reader(*it, path_ + "/" + EscapePointerToken(key));
 }
 
 std::optional<Reader> Reader::Find(std::string_view key) const {
   if (!value_->is_object()) Fail("expected an object, got " + TypeName(*value_));
   auto it = value_->find(key);
   if (it == value_->end() || it->is_null()) return std::nullopt;
-  return Reader(*it, path_ + "/" + EscapePointer(key));
+  return Reader(*it, path_ + "/" + EscapePointerToken(key));
 }
 
 Reader Reader::At(std::size_t index) const {
@@ -160,7 +160,7 @@ void Reader::OnlyKeys(std::initializer_list<std::string_view> allowed) const {
     if (!ok) {
       std::ostringstream known;
       for (auto a : allowed) known << (known.tellp() > 0 ? ", " : "") << a;
-      Reader(*it, path_ + "/" + EscapePointer(it.key()))
+      Reader(*it, path_ + "/" + EscapePointerToken(it.key()))
           .Fail("unknown field (known: " + known.str() + ")");
     }
   }

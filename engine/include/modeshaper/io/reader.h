@@ -4,6 +4,7 @@
 #include <complex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -62,6 +63,9 @@ class Reader {
 };
 
 // Writers for the same formats.
+// A key as one JSON Pointer token (RFC 6901: "~" -> "~0", "/" -> "~1").
+std::string EscapePointerToken(std::string_view key);
+
 Json ToJson(const std::complex<double>& z);
 Json ToJson(const Eigen::VectorXd& v);
 Json ToJson(const Eigen::VectorXcd& v);
