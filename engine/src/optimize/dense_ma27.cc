@@ -157,6 +157,11 @@ void DenseMa27Cd(ipfint* n, double* a, ipfint* /*la*/, ipfint* iw, ipfint* /*liw
 
 }  // namespace
 
+std::mutex& MumpsMutex() {
+  static std::mutex mumps;
+  return mumps;
+}
+
 void InstallDenseMa27() {
   static std::once_flag installed;
   std::call_once(installed, [] { LSL_setMA27(&DenseMa27Ad, &DenseMa27Bd, &DenseMa27Cd, &DenseMa27Id); });

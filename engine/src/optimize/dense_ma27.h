@@ -18,6 +18,8 @@
 // The KKT systems of the optimize kind have a few dozen rows, where MUMPS' fixed cost per call
 // was most of Ipopt's time; and unlike Debian's sequential MUMPS this is reentrant (no state
 // outside the arrays Ipopt owns), so Ipopt trials can run on every thread.
+#include <mutex>
+
 namespace Ipopt {
 class OptionsList;
 }
@@ -32,6 +34,12 @@ void UseDenseMa27(Ipopt::OptionsList& options);
 // Only the installation (what UseDenseMa27 does first); Ipopt's exported ma27ad_ ... ma27id_
 // then forward to the dense entry points. For tests of the entry points themselves.
 void InstallDenseMa27();
+
+// Every Ipopt solve that uses MUMPS (KKT order above kDenseMa27MaxOrder) holds this lock from
+// creating its IpoptApplication to releasing it: Debian's sequential MUMPS is not reentrant
+// (two concurrent solves crashed, and a concurrent release aborted it). One lock for the whole
+// engine, so optimize and realize jobs running side by side in the server are serialised too.
+std::mutex& MumpsMutex();
 
 // Largest KKT order (variables + constraints) sent to the dense solver: its memory is
 // order^2 doubles per solve and its time order^3; larger problems stay with MUMPS.

@@ -325,8 +325,7 @@ class IpoptBackend : public Backend {
       // crashed here): one MUMPS solve at a time.
       // The application (and its MUMPS instance, JOB = -2 on destruction) is released inside
       // the lock too: a concurrent release aborted MUMPS ("Instance Error 1 in DMUMPS_F77").
-      static std::mutex mumps;
-      std::lock_guard<std::mutex> lock(mumps);
+      std::lock_guard<std::mutex> lock(MumpsMutex());
       Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
       SetOptions(*app->Options(), o, gauss_newton, options.time_limit_s);
       s = app->Initialize();

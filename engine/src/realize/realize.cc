@@ -8,7 +8,10 @@
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
+#include <mutex>
 #include <random>
+
+#include "optimize/dense_ma27.h"
 
 namespace modeshaper::realize {
 namespace {
@@ -185,6 +188,11 @@ std::string IpoptName(Ipopt::SolverReturn s) {
 }
 
 Ipopt::SolverReturn RunIpopt(Ipopt::SmartPtr<RealizeNlp> nlp, const RealizeOptions& o) {
+  // MUMPS (Debian's sequential build) is not reentrant: hold the engine's MUMPS lock for the
+  // application's whole life (optimize/dense_ma27.h), as the optimize kind does, since realize
+  // and optimize jobs run side by side in the server. (The dense solver is not used here: on
+  // realize's redundant entry equalities it ended in restoration_failure where MUMPS does not.)
+  std::lock_guard<std::mutex> lock(optimize::internal::MumpsMutex());
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
@@ -194,6 +202,7 @@ Ipopt::SolverReturn RunIpopt(Ipopt::SmartPtr<RealizeNlp> nlp, const RealizeOptio
   app->Options()->SetIntegerValue("max_iter", o.max_iterations);
   if (app->Initialize() != Ipopt::Solve_Succeeded) return Ipopt::INTERNAL_ERROR;
   app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  app = nullptr;
   return nlp->status();
 }
 
