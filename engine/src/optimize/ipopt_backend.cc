@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <mutex>
 
@@ -277,10 +276,11 @@ void SetOptions(Ipopt::OptionsList& opts, const IpoptOptions& o, bool gauss_newt
 Ipopt::SmartPtr<Ipopt::IpoptApplication> DenseApplication(const IpoptOptions& o, bool gauss_newton, double time_limit_s,
                                                           Ipopt::ApplicationReturnStatus* status) {
   const bool reusable = o.output_file.empty() && !o.derivative_test;
-  char key[256];
-  std::snprintf(key, sizeof key, "%d %d %d %a %a %d %a %d %a", gauss_newton ? 1 : 0, static_cast<int>(o.mu_oracle), o.lbfgs_memory, o.tolerance,
-                o.constraint_tolerance, o.max_iterations, o.acceptable_tolerance, o.acceptable_iterations,
-                time_limit_s > 0 ? time_limit_s : 0.0);
+  // The key is the option list SetOptions writes, so it cannot drift from what it sets.
+  Ipopt::OptionsList wanted;
+  SetOptions(wanted, o, gauss_newton, time_limit_s);
+  std::string key;
+  wanted.PrintList(key);
   struct Cached {
     std::string key;
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
