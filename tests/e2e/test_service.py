@@ -82,6 +82,36 @@ def test_submit_with_report_renders_the_result(env):
     assert pngs and all(f in page for f in pngs), pngs
 
 
+RECORDED = os.path.join(EXAMPLES, "inverse_dynamics_recorded_files.json")
+
+
+def test_submit_resolves_file_references_like_run(env):
+    # The CLI resolves csv_file / json_file references relative to the job file before the
+    # request is written: the server sees data only, and the result equals the local run.
+    env.server("s1")
+    rc, remote, err = submit(env, RECORDED)
+    assert rc == 0, (rc, err)
+    assert remote["status"] == "ok", remote.get("error")
+    local = json.loads(env.cli("run", RECORDED, "--compact").stdout)
+    diff = same_result(strip_volatile(remote), strip_volatile(local))
+    assert diff is None, diff
+    # A reference to a missing file is refused by the CLI at its field, before anything is sent.
+    with open(RECORDED) as f:
+        job = json.load(f)
+    trial = job["spec"]["trial"]
+    for ref in trial.values():  # the other references stay valid (absolute paths)
+        if isinstance(ref, dict):
+            for k in ("csv_file", "json_file"):
+                if k in ref:
+                    ref[k] = os.path.join(EXAMPLES, ref[k])
+    trial["markers"]["csv_file"] = "no_such_dir/markers.csv"
+    broken = env.write("broken_refs.json", job)
+    rc, doc, err = submit(env, broken)
+    assert rc != 0
+    text = (json.dumps(doc) if doc else "") + err
+    assert "markers" in text and "no_such_dir/markers.csv" in text, text
+
+
 def test_two_concurrent_clients_each_get_their_own_result(env):
     env.server("s1", workers=2)
     jobs = [env.write(f"job{i}.json", small_job(0.001 * (i + 1))) for i in range(2)]
