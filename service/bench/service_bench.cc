@@ -8,6 +8,7 @@
 //      every inter-arrival period against the nominal 1 / rate (p50 / p99 / max), lost samples.
 // Usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W]
 //                      [--plant ID --rate HZ --plant-seconds S] [--client-filter on|off]
+//                      [--bare-release-delay-ms MS]  (the bare pair's unregister delay, 100)
 //        service_bench watch PLANT_ID [RATE_HZ [SECONDS]]                (the plant stream only)
 //        service_bench echo                                              (the baseline peer)
 // service/bench/run.sh starts a private server and plant and runs it.
@@ -80,7 +81,11 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
   std::condition_variable cv;
   std::map<std::uint64_t, Clock::time_point> sent;
   std::vector<double> rtt_us;
-  std::vector<std::uint64_t> answered;  // request instances to release (by the sending thread)
+  // Request instances to release (by the sending thread), with when they were answered: as
+  // the SDK does (clients/sdk/src/client.cc, kReleaseDelay), an instance is unregistered only
+  // once its answer is `release_delay` old, so that the request has been acknowledged first.
+  std::deque<std::pair<std::uint64_t, Clock::time_point>> answered;
+  std::chrono::milliseconds release_delay{100};
   std::atomic<std::uint64_t> received{0};
   std::atomic<std::uint64_t> unregister_failures{0};
   std::vector<double> unregister_us;  // time each unregister_instance call took
@@ -130,7 +135,7 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
         rtt_us.push_back(std::chrono::duration<double, std::micro>(now - it->second).count());
         sent.erase(it);
       }
-      answered.push_back(key);
+      answered.emplace_back(key, now);
       ++received;
       cv.notify_all();
     }
@@ -142,7 +147,11 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
     std::vector<std::uint64_t> release;
     {
       std::lock_guard<std::mutex> lock(mu);
-      release.swap(answered);
+      const auto now = Clock::now();
+      while (!answered.empty() && now - answered.front().second >= release_delay) {
+        release.push_back(answered.front().first);
+        answered.pop_front();
+      }
       sent[key] = Clock::now();
     }
     for (std::uint64_t k : release) {
@@ -336,6 +345,7 @@ int main(int argc, char** argv) {
   std::size_t count = 2000, inflight = 16;
   double seconds = 5, plant_rate = 1000, plant_seconds = 10;
   bool client_filter = true;  // the SDK's client_id content filter on statuses and results
+  std::chrono::milliseconds bare_release_delay{100};  // as the SDK's kReleaseDelay; 0: at once
   for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
     if (a[i] == "--server") server = a[i + 1];
     else if (a[i] == "--count") count = std::stoul(a[i + 1]);
@@ -345,6 +355,7 @@ int main(int argc, char** argv) {
     else if (a[i] == "--rate") plant_rate = std::stod(a[i + 1]);
     else if (a[i] == "--plant-seconds") plant_seconds = std::stod(a[i + 1]);
     else if (a[i] == "--client-filter") client_filter = a[i + 1] != "off";
+    else if (a[i] == "--bare-release-delay-ms") bare_release_delay = std::chrono::milliseconds(std::stol(a[i + 1]));
     else {
       std::cerr << "usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W] "
                    "[--plant ID --rate HZ --plant-seconds S] | echo\n";
@@ -366,8 +377,10 @@ int main(int argc, char** argv) {
   }
   Stats bare;
   std::uint64_t bare_unregister_failures = 0;
+  std::size_t bare_history_left = 0;
   {
     Pair& p = *new Pair;  // never deleted: see Leave
+    p.release_delay = bare_release_delay;
     p.Open(false);
     {
       std::unique_lock<std::mutex> lock(p.mu);
@@ -403,6 +416,11 @@ int main(int argc, char** argv) {
     kill(child, SIGKILL);
     waitpid(child, nullptr, 0);
     p.reader->set_listener(nullptr);
+    // What is left in the request writer's history (everything was answered: ideally 0;
+    // leftovers are what each later removal searches past, see Pair::answered).
+    std::size_t left = 0;
+    p.writer->clear_history(&left);
+    bare_history_left = left;
     bare_unregister_failures = p.unregister_failures;
     std::cerr << "bare: unregister_instance p50 " << Percentile(p.unregister_us, 0.5) << " us, p99 "
               << Percentile(p.unregister_us, 0.99) << " us over " << p.unregister_us.size() << " calls\n";
@@ -461,6 +479,7 @@ int main(int argc, char** argv) {
         {"engine_p50", Percentile(engine_s, 0.5)}, {"engine_p99", Percentile(engine_s, 0.99)}}}};
   out["service_small_job"]["failures"] = failures;
   out["bare_fastdds"]["unregister_failures"] = bare_unregister_failures;
+  out["bare_fastdds"]["request_history_left"] = bare_history_left;
   if (!plant.empty()) {
     out["plant_state"] = MeasurePlant(plant, plant_rate, plant_seconds);
     const auto& e = out["plant_state"]["period_error_us"];

@@ -2,6 +2,7 @@
 #include "modeshaper/sdk/client.h"
 
 #include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <cstdlib>
 #include <deque>
@@ -156,7 +157,15 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   std::multiset<Prefix> matched_request_readers;  // by participant
   std::multiset<Prefix> matched_control_readers;  // by participant
   std::mutex release_mu;
-  std::vector<bus::JobId> answered;  // request instances to unregister (by Submit's thread)
+  // Request instances to unregister (by Submit's thread), in the order they were answered.
+  // An instance is released only once its answer is kReleaseDelay old: Fast DDS 2.9.1 loses
+  // track of request changes when a request and its unregister are acknowledged in the same
+  // batch (see kReleaseDelay), and the delay makes sure the request was acknowledged first.
+  struct Answered {
+    bus::JobId id;
+    std::chrono::steady_clock::time_point at;
+  };
+  std::deque<Answered> answered;
   std::size_t submits = 0;           // for the occasional sweep of expired `pending` entries
 
   // What the status and result readers received, by job id (for Lookup / LookupStatus). The
@@ -193,11 +202,32 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     return n > 0 ? static_cast<std::size_t>(n) : 200000;
   }
 
-  void ReleaseAnswered() {
+  // How old an answer must be before its request instance is unregistered. Fast DDS 2.9.1
+  // (StatefulWriter::check_acked_status) notifies acknowledged changes walking the history
+  // backwards and keeps an iterator to the next one; the unregister's notification removes all
+  // of the instance's changes (DataWriterHistory::remove_instance_changes), so when the request
+  // is still there -- both acknowledged in the same batch -- the history shifts under that
+  // iterator and one change is skipped: never notified, it stays in the KEEP_ALL history for
+  // good (and the walk may go on to notify a change not acknowledged yet). Every later removal
+  // searches the history linearly past these leftovers: the service benchmark's bare pair,
+  // which releases its requests the same way, held 65 557 changes after 38 000 round trips
+  // (none with this delay). A request is
+  // acknowledged within a heartbeat period (10 ms) plus the reader's response delay (5 ms) of
+  // reaching the server, long before its answer is 100 ms old; the unregister then finds the
+  // request gone and removes only itself.
+  static constexpr std::chrono::milliseconds kReleaseDelay{100};
+
+  // Unregisters the answered request instances whose answers are old enough (all of them if
+  // `all`, for a write that failed on the writer's instance limit).
+  void ReleaseAnswered(bool all = false) {
     std::vector<bus::JobId> ids;
     {
       std::lock_guard<std::mutex> lock(release_mu);
-      ids.swap(answered);
+      const auto now = std::chrono::steady_clock::now();
+      while (!answered.empty() && (all || now - answered.front().at >= kReleaseDelay)) {
+        ids.push_back(answered.front().id);
+        answered.pop_front();
+      }
     }
     for (const auto& id : ids) {
       bus::JobRequest key;
@@ -322,7 +352,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       // answer: the stall the service benchmark saw).
       {
         std::lock_guard<std::mutex> rl(release_mu);
-        answered.push_back(r.job_id());
+        answered.push_back({r.job_id(), std::chrono::steady_clock::now()});
       }
       Outcome o = FromSample(r);
       p->status.state = o.state;
@@ -508,7 +538,10 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
   // request's path), or before a second attempt when the writer's instance limit was reached.
   bool written = impl_->request_writer->write(&req);
   impl_->ReleaseAnswered();
-  if (!written) written = impl_->request_writer->write(&req);
+  if (!written) {
+    impl_->ReleaseAnswered(/*all=*/true);
+    written = impl_->request_writer->write(&req);
+  }
   if (!written) {
     std::lock_guard<std::mutex> lock(impl_->mu);
     impl_->pending.erase(job.id_);
