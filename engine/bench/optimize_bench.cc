@@ -4,6 +4,8 @@
 // trials per configuration of the study (default 100, the thesis' count).
 // BM_StudyRow/* runs one row with its quality figures as counters and the process CPU time;
 // MODESHAPER_OPTIMIZE_BENCH_STALL="K,tol" overrides the pattern search stall rule there.
+// not_converged counts trials whose status is iteration_limit or infeasible; backend_not_converged
+// the same for the backend's status before the polish (the counter's meaning before TrialStatus).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -102,12 +104,15 @@ void BM_StudyRow(benchmark::State& state, const std::string& formulation, const 
   st.threads = 2;
   auto b = MakeBackend(s.backend);
   StudySummary sum;
-  int not_converged = 0;
+  int not_converged = 0, backend_not_converged = 0;
+  auto short_of = [](SolveStatus x) { return x == SolveStatus::kIterationLimit || x == SolveStatus::kInfeasible; };
   for (auto _ : state) {
     const StudyResult r = MonteCarlo(s.problem, *b, s.solver, st, JobContext());
     sum = r.summary;
-    for (const auto& t : r.trials)
-      if (t.solve.status == SolveStatus::kIterationLimit || t.solve.status == SolveStatus::kInfeasible) ++not_converged;
+    for (const auto& t : r.trials) {
+      not_converged += short_of(t.status);  // the trial's status (the returned design)
+      backend_not_converged += short_of(t.solve.status);  // the backend's, before the polish
+    }
   }
   state.counters["j_median"] = sum.j_median;
   state.counters["j_q1"] = sum.j_q1;
@@ -116,6 +121,7 @@ void BM_StudyRow(benchmark::State& state, const std::string& formulation, const 
   state.counters["phi_met"] = sum.phi_met_fraction;
   state.counters["within_1pct"] = sum.within_best_fraction;
   state.counters["not_converged"] = not_converged;
+  state.counters["backend_not_converged"] = backend_not_converged;
   state.counters["evals_per_trial"] = static_cast<double>(sum.evaluations) / std::max(1, sum.trials);
 }
 #define MODESHAPER_STUDY_ROW(f, b, p)                                                                   \

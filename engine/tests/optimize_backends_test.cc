@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "optimize/study.h"
 #include "optimize_fixtures.h"
 
 namespace modeshaper::optimize {
@@ -200,6 +201,53 @@ TEST(Optimize, ReportsInfeasibleWhenNoDesignMeetsPhi) {
   }
 }
 
+// A trial's status describes the design it returns; the backend's own word stays in raw_status.
+TEST(Optimize, TrialStatusDescribesTheReturnedDesign) {
+  SolverResult r;
+  DesignFigures met;
+  met.phi_met = true;
+  DesignFigures unmet;
+  unmet.phi_met = false;
+  auto status = [&](SolveStatus backend, double f, double violation, const DesignFigures& fig) {
+    r.status = backend;
+    r.f = f;
+    r.violation = violation;
+    return internal::TrialStatus(r, fig, 1e-6);
+  };
+  // Stopped short, but the (polished) design is feasible with J at round-off: a global minimum.
+  for (SolveStatus s : {SolveStatus::kInfeasible, SolveStatus::kIterationLimit, SolveStatus::kDiverged}) {
+    EXPECT_EQ(status(s, 1e-28, 0, met), SolveStatus::kConverged) << ToString(s);
+    EXPECT_EQ(status(s, 1e-28, 0, unmet), SolveStatus::kPhiNotMet) << ToString(s);  // relaxed: phi not a constraint
+  }
+  // Feasible design above round-off: an infeasible verdict does not describe it.
+  EXPECT_EQ(status(SolveStatus::kInfeasible, 0.5, 1e-14, met), SolveStatus::kIterationLimit);
+  EXPECT_EQ(status(SolveStatus::kIterationLimit, 0.5, 0, met), SolveStatus::kIterationLimit);
+  // Infeasible designs stay infeasible, however small J is.
+  EXPECT_EQ(status(SolveStatus::kInfeasible, 1e-28, 1e-6, met), SolveStatus::kInfeasible);
+  EXPECT_EQ(status(SolveStatus::kIterationLimit, 1e-28, 1e-6, met), SolveStatus::kIterationLimit);
+  // Limits the job set and the backend's own verdicts are kept.
+  EXPECT_EQ(status(SolveStatus::kTimedOut, 1e-28, 0, met), SolveStatus::kTimedOut);
+  EXPECT_EQ(status(SolveStatus::kCancelled, 1e-28, 0, met), SolveStatus::kCancelled);
+  EXPECT_EQ(status(SolveStatus::kConverged, 0.5, 0, met), SolveStatus::kConverged);
+  EXPECT_EQ(status(SolveStatus::kConverged, 0.5, 0, unmet), SolveStatus::kPhiNotMet);
+}
+
+// Trial 5 of the seed-1 strict loose study: Ipopt ends in its restoration phase with
+// Infeasible_Problem_Detected, the polish takes the point to J ~ 1e-15 with phi met, so the
+// trial is converged (raw status kept).
+TEST(IpoptBackend, PolishedDesignAfterIpoptInfeasibleIsNotReportedInfeasible) {
+  OptimizeSpec s = Read(PendulumSpec("[1,2]", "loose", "strict"));
+  auto backend = MakeBackend(BackendKind::kIpopt);
+  const TrialResult t = Optimize(s.problem, *backend, s.solver, RandomStart(s.problem, 1, 5), JobContext());
+  ASSERT_EQ(t.solve.raw_status, "Infeasible_Problem_Detected");
+  EXPECT_GT(t.solve.polish_steps, 0);
+  EXPECT_LT(t.figures.j_comp, 1.5e-13);
+  EXPECT_TRUE(t.figures.phi_met);
+  EXPECT_LE(t.solve.violation, 1e-12);
+  EXPECT_EQ(t.status, SolveStatus::kConverged);
+  EXPECT_EQ(t.solve.status, SolveStatus::kInfeasible);  // the backend's mapped status, unchanged
+}
+
 TEST(IpoptBackend, DerivativeCheckerFindsNoErrorsOnThePendulum) {
   for (const char* formulation : {"strict", "relaxed"}) {
     OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", formulation));
@@ -228,7 +276,9 @@ TEST(IpoptBackend, CrawlRuleHandsACreepingSolveToThePolish) {
   const Eigen::VectorXd start = RandomStart(s.problem, 1, 16);
   const TrialResult crawl = Optimize(s.problem, *backend, s.solver, start, JobContext());
   EXPECT_EQ(crawl.solve.raw_status, "crawling");
-  EXPECT_EQ(crawl.status, SolveStatus::kIterationLimit);
+  EXPECT_EQ(crawl.solve.status, SolveStatus::kIterationLimit);
+  // Polished to round-off on a feasible design: the trial reports converged (TrialStatus).
+  EXPECT_EQ(crawl.status, SolveStatus::kConverged);
   EXPECT_LT(crawl.solve.iterations, 100);
   EXPECT_GT(crawl.solve.polish_steps, 0);
   EXPECT_LT(crawl.figures.j_comp, 1e-8);

@@ -69,6 +69,23 @@ EigenMatchDiagnostics Diagnose(const OptimizeProblem& problem, const Eigen::Vect
 
 namespace internal {
 
+namespace {
+// f = J^2/2 at or below this is round-off (J <= 1.4e-13): the polish stops there, and a design
+// that feasible is a global minimum of J, whatever stopped the backend.
+constexpr double kRoundOffF = 1e-26;
+}  // namespace
+
+SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures, double feasibility_tolerance) {
+  SolveStatus s = solve.status;
+  const bool feasible = std::sqrt(solve.violation) <= feasibility_tolerance;
+  const bool stopped_short = s == SolveStatus::kIterationLimit || s == SolveStatus::kInfeasible ||
+                             s == SolveStatus::kDiverged || s == SolveStatus::kSingular;
+  if (stopped_short && feasible && solve.f <= kRoundOffF) s = SolveStatus::kConverged;
+  if (s == SolveStatus::kInfeasible && feasible) s = SolveStatus::kIterationLimit;
+  if (s == SolveStatus::kConverged && !figures.phi_met) s = SolveStatus::kPhiNotMet;
+  return s;
+}
+
 // Projected Levenberg-Marquardt on f = |r|^2 / 2 with the Nlp's Gauss-Newton Hessian H and
 // gradient g: (H_FF + mu (diag H_FF + eps)) d_F = -g_F over the variables F not held at a bound
 // by the gradient, the trial point clamped to the box; accepted when f falls and the violation
@@ -84,7 +101,7 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
   const int n = nlp.variables();
   double mu = 1e-4;
   for (int step = 0; step < 4 * max_steps && r->polish_steps < max_steps; ++step) {
-    if (!(p.f > 1e-26) || ctx.ShouldStop()) break;  // J ~ 1e-13: round-off
+    if (!(p.f > kRoundOffF) || ctx.ShouldStop()) break;  // J ~ 1e-13: round-off
     std::vector<int> free;
     for (int i = 0; i < n; ++i) {
       const bool at_lower = x(i) <= nlp.lower()(i) && p.grad(i) > 0;
@@ -144,8 +161,7 @@ TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOpti
   if (t.solve.status != SolveStatus::kCancelled) Polish(nlp, options.polish_iterations, ctx, &t.solve);
   t.parameters = nlp.ToParameters(t.solve.x);
   t.figures = Figures(nlp.problem(), t.parameters);
-  t.status = t.solve.status;
-  if (t.status == SolveStatus::kConverged && !t.figures.phi_met) t.status = SolveStatus::kPhiNotMet;
+  t.status = TrialStatus(t.solve, t.figures, nlp.problem().phi_tolerance);
   return t;
 }
 

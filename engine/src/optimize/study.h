@@ -8,6 +8,14 @@ namespace modeshaper::optimize::internal {
 TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOptions& options,
                   const Eigen::VectorXd& start, const JobContext& ctx);
 
+// The engine status of a trial, describing the design it returns (docs/kinds/optimize.md,
+// "Statuses"): the backend's status, except that a backend that stopped short (iteration limit,
+// infeasible, diverged, singular) on a design that is feasible (sqrt(violation) <= tolerance)
+// with J at round-off (f <= 1e-26) is `converged`, a backend `infeasible` on a feasible design
+// is `iteration_limit`, and `converged` with phi not met on A~ is `phi_not_met`. The raw
+// status keeps the backend's word.
+SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures, double feasibility_tolerance);
+
 // Linear-interpolation quantile (NumPy's default) of unsorted values.
 double Quantile(std::vector<double> values, double q);
 
