@@ -15,6 +15,11 @@ using VecT = Eigen::Matrix<T, Eigen::Dynamic, 1>;
 template <class T>
 using MatT = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
 using AutoDiff = Eigen::AutoDiffScalar<Eigen::VectorXd>;
+// The same scalar with its derivative vector stored inline (dynamic size, capacity
+// kInlineDerivatives): no heap allocation per scalar operation. Eigen's AutoDiff treats both
+// alike (empty derivatives of constants, make_coherent), so the values are the same bit for bit.
+constexpr int kInlineDerivatives = 16;
+using InlineAutoDiff = Eigen::AutoDiffScalar<Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kInlineDerivatives, 1>>;
 
 // Solves S X = R for a symmetric positive definite S (Cholesky), generic in the scalar so that
 // derivatives flow through it.
@@ -65,11 +70,20 @@ class PhysicalModel : public PlantModel {
   }
 
   Derivatives Differentiate(const Eigen::VectorXd& p) const override {
+    // Up to kInlineDerivatives physical parameters (the three-link pendulum has 12-15) the
+    // derivative vectors live inline; larger models use heap-allocated ones.
+    if (physical_count() <= kInlineDerivatives) return DifferentiateWith<InlineAutoDiff>(p);
+    return DifferentiateWith<AutoDiff>(p);
+  }
+
+ private:
+  template <class AD>
+  Derivatives DifferentiateWith(const Eigen::VectorXd& p) const {
     const int np = physical_count();
     const int n = states();
-    VecT<AutoDiff> x(np);
-    for (int i = 0; i < np; ++i) x(i) = AutoDiff(p(i), np, i);
-    MatT<AutoDiff> a, b;
+    VecT<AD> x(np);
+    for (int i = 0; i < np; ++i) x(i) = AD(p(i), np, i);
+    MatT<AD> a, b;
     self().Build(x, &a, &b);
     // Constants built inside a model carry empty derivative vectors; Eigen's AutoDiff drops
     // derivatives when such a scalar meets a full one in a compound assignment, so give every
@@ -85,12 +99,12 @@ class PhysicalModel : public PlantModel {
       for (Eigen::Index j = 0; j < b.cols(); ++j) bv(i, j) = b(i, j).value();
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < n; ++j) {
-        AutoDiff e = a(i, j);
+        AD e = a(i, j);
         for (Eigen::Index c = 0; c < b.cols(); ++c) {
           if (k(c, j) != 0.0) e -= b(i, c) * k(c, j);
         }
         d.a(i, j) = e.value();
-        const Eigen::VectorXd& g = e.derivatives();
+        const auto& g = e.derivatives();
         for (Eigen::Index q = 0; q < g.size(); ++q)
           if (g(q) != 0.0) trip.emplace_back(i * n + j, static_cast<int>(q), g(q));
       }
@@ -130,10 +144,11 @@ class PhysicalModel : public PlantModel {
 
  private:
   std::vector<InputInfo> inputs_;
-  static void MakeCoherent(MatT<AutoDiff>* m, int np) {
+  template <class AD>
+  static void MakeCoherent(MatT<AD>* m, int np) {
     for (Eigen::Index i = 0; i < m->rows(); ++i)
       for (Eigen::Index j = 0; j < m->cols(); ++j)
-        if ((*m)(i, j).derivatives().size() != np) (*m)(i, j).derivatives() = Eigen::VectorXd::Zero(np);
+        if ((*m)(i, j).derivatives().size() != np) (*m)(i, j).derivatives().setZero(np);
   }
   const Derived& self() const { return static_cast<const Derived&>(*this); }
   Eigen::MatrixXd Gains(const Eigen::VectorXd& p) const {
