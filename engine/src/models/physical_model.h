@@ -92,6 +92,7 @@ class PhysicalModel : public PlantModel {
     MakeCoherent(&b, np);
     const Eigen::MatrixXd k = Gains(p);
     std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(n + np));  // dense A~ rows' worth: no regrowth
     Derivatives d;
     d.a.resize(n, n);
     Eigen::MatrixXd bv(b.rows(), b.cols());

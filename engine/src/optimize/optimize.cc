@@ -99,6 +99,8 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
   Eigen::VectorXd x = r->x;
   const double h0 = Violation(nlp, x, p.c);
   const int n = nlp.variables();
+  const auto* design_nlp = dynamic_cast<const DesignNlp*>(&nlp);
+  const bool objective_first = design_nlp != nullptr && design_nlp->problem().formulation == Formulation::kStrict;
   double mu = 1e-4;
   for (int step = 0; step < 4 * max_steps && r->polish_steps < max_steps; ++step) {
     if (!(p.f > kRoundOffF) || ctx.ShouldStop()) break;  // J ~ 1e-13: round-off
@@ -125,7 +127,12 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
     xt = xt.cwiseMax(nlp.lower()).cwiseMin(nlp.upper());
     NlpPoint q;
     ++r->evaluations;
-    const bool ok = d.allFinite() && nlp.Evaluate(xt, false, &q);
+    // Strict: f first (the residual alone), so a step that does not lower f is rejected without
+    // the eigen-decomposition, with the same outcome as a full evaluation's. (The relaxed
+    // formulation's objective is its whole evaluation.)
+    double ft = 0;
+    const bool ok = d.allFinite() && (!objective_first || (nlp.EvaluateObjective(xt, &ft) && ft < p.f)) &&
+                    nlp.Evaluate(xt, false, &q);
     if (ok && q.f < p.f && Violation(nlp, xt, q.c) <= h0) {
       NlpPoint qd;
       ++r->evaluations;
