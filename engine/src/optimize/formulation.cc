@@ -19,6 +19,16 @@ struct ClosedLoopCache {
 };
 thread_local ClosedLoopCache closed_loop_cache;
 
+// Per-thread solvers and scratch of the strict evaluation, reused so that an evaluation does
+// not reallocate their storage (compute() overwrites every entry it reads: same results).
+struct StrictScratch {
+  Eigen::EigenSolver<Eigen::MatrixXd> es;
+  Eigen::PartialPivLU<Eigen::MatrixXcd> lu;
+  Eigen::MatrixXcd v, w;
+  Eigen::VectorXd wv, g_full, g_design;  // ChainToReduced
+};
+thread_local StrictScratch strict_scratch;
+
 std::uint64_t NextNlpId() {
   static std::atomic<std::uint64_t> next{1};
   return next.fetch_add(1, std::memory_order_relaxed);
@@ -98,11 +108,14 @@ Eigen::VectorXd DesignNlp::FromParameters(const Eigen::VectorXd& full) const {
 
 Eigen::VectorXd DesignNlp::ChainToReduced(const Eigen::SparseMatrix<double>& jac, const Eigen::MatrixXd& w) const {
   const auto n = w.rows();
-  Eigen::VectorXd wv(n * n);
+  Eigen::VectorXd& wv = strict_scratch.wv;
+  Eigen::VectorXd& g_full = strict_scratch.g_full;
+  Eigen::VectorXd& g_design = strict_scratch.g_design;
+  wv.resize(n * n);
   for (Eigen::Index i = 0; i < n; ++i)
     for (Eigen::Index j = 0; j < n; ++j) wv(i * n + j) = w(i, j);  // row-major vec, as the model
-  const Eigen::VectorXd g_full = jac.transpose() * wv;
-  Eigen::VectorXd g_design(static_cast<Eigen::Index>(problem_.design.size()));
+  g_full.noalias() = jac.transpose() * wv;
+  g_design.resize(static_cast<Eigen::Index>(problem_.design.size()));
   for (std::size_t k = 0; k < problem_.design.size(); ++k) g_design(static_cast<Eigen::Index>(k)) = g_full(problem_.design[k]);
   return map_.t().transpose() * g_design;
 }
@@ -215,7 +228,8 @@ bool DesignNlp::EvaluateStrict(const Eigen::VectorXd&, const models::Derivatives
     if (derivatives) out->grad.head(map_.reduced()) = ChainToReduced(d.jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
     return true;
   }
-  Eigen::EigenSolver<Eigen::MatrixXd> es(d.a, derivatives);
+  Eigen::EigenSolver<Eigen::MatrixXd>& es = strict_scratch.es;
+  es.compute(d.a, derivatives);
   if (es.info() != Eigen::Success) return false;
   const EigenSplit split = SplitEigenvalues(targets_.lambda, es.eigenvalues());
   const int nlin = LinearCount();
@@ -223,9 +237,12 @@ bool DesignNlp::EvaluateStrict(const Eigen::VectorXd&, const models::Derivatives
   if (!derivatives) return true;
   out->grad.head(map_.reduced()) = ChainToReduced(d.jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
   // d lambda_i = w_i^H dA v_i with W = V^-1 (rows are the left eigenvectors, w_i^H v_i = 1).
-  const Eigen::MatrixXcd v = es.eigenvectors();
-  Eigen::PartialPivLU<Eigen::MatrixXcd> lu(v);
-  const Eigen::MatrixXcd w = lu.inverse();
+  Eigen::MatrixXcd& v = strict_scratch.v;
+  Eigen::MatrixXcd& w = strict_scratch.w;
+  v = es.eigenvectors();
+  Eigen::PartialPivLU<Eigen::MatrixXcd>& lu = strict_scratch.lu;
+  lu.compute(v);
+  w = lu.inverse();
   if (!w.allFinite()) return false;
   for (int k = 0; k < unspecified_; ++k) {
     const int i = split.unspecified[static_cast<std::size_t>(k)];
