@@ -1,0 +1,62 @@
+// Pattern-search rows of the ch. VI study with their status split (iteration limit, infeasible,
+// phi not met, per raw status) as counters: BM_PatternRow/<formulation>_<preset>.
+// MODESHAPER_PATTERN_BENCH_BACKEND (a JSON object, the spec's `backend`) overrides the backend
+// options, e.g. '{"name": "pattern_search", "poll": "mads_orthogonal"}';
+// MODESHAPER_OPTIMIZE_BENCH_TRIALS the number of trials (100).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <numbers>
+#include <string>
+
+#include "modeshaper/optimize/spec.h"
+
+namespace modeshaper::optimize {
+namespace {
+
+void BM_PatternRow(benchmark::State& state, const std::string& formulation, const std::string& preset) {
+  const char* env = std::getenv("MODESHAPER_OPTIMIZE_BENCH_TRIALS");
+  const int trials = env ? std::atoi(env) : 100;
+  Json backend = "pattern_search";
+  if (const char* b = std::getenv("MODESHAPER_PATTERN_BENCH_BACKEND")) backend = Json::parse(b);
+  const double c = std::cos(std::numbers::pi / 4);
+  const Json spec = {{"model", {{"type", "pendulum_chain"}, {"links", 3}, {"actuated", {1, 2}}}},
+                     {"targets", {{{"eigenvalue", {-0.1, std::numbers::pi / 2}}, {"positions", {{1, 0}, {c, c}, {0, 1}}}}}},
+                     {"phi", -0.4},
+                     {"formulation", formulation},
+                     {"backend", backend},
+                     {"bounds", {{"preset", preset}}}};
+  const OptimizeSpec s = ReadOptimizeSpec(Reader(spec, "/spec"));
+  StudyOptions st;
+  st.random_trials = trials;
+  st.threads = 2;
+  auto b = MakeBackend(s.backend);
+  StudyResult r;
+  for (auto _ : state) r = MonteCarlo(s.problem, *b, s.solver, st, JobContext());
+  std::map<std::string, int> raw, status;
+  for (const auto& t : r.trials) {
+    ++raw[t.solve.raw_status];
+    ++status[std::string(ToString(t.status))];
+  }
+  state.counters["j_median"] = r.summary.j_median;
+  state.counters["j_q1"] = r.summary.j_q1;
+  state.counters["j_q3"] = r.summary.j_q3;
+  state.counters["j_best"] = r.summary.j_min;
+  state.counters["phi_met"] = r.summary.phi_met_fraction;
+  state.counters["within_1pct"] = r.summary.within_best_fraction;
+  state.counters["evals_per_trial"] = static_cast<double>(r.summary.evaluations) / std::max(1, r.summary.trials);
+  for (const auto& [k, v] : raw) state.counters["raw_" + k] = v;
+  for (const auto& [k, v] : status) state.counters["st_" + k] = v;
+}
+#define MODESHAPER_PATTERN_ROW(f, p)                                                    \
+  BENCHMARK_CAPTURE(BM_PatternRow, f##_##p, std::string(#f), std::string(#p))          \
+      ->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime()->MeasureProcessCPUTime()
+MODESHAPER_PATTERN_ROW(strict, tight);
+MODESHAPER_PATTERN_ROW(strict, loose);
+MODESHAPER_PATTERN_ROW(relaxed, tight);
+MODESHAPER_PATTERN_ROW(relaxed, loose);
+
+}  // namespace
+}  // namespace modeshaper::optimize
