@@ -212,7 +212,8 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
     s->backend = BackendKind::kPatternSearch;
     if (is_object) {
       b->OnlyKeys({"name", "poll", "barrier", "initial_mesh", "expansion", "contraction", "mesh_tolerance",
-                   "max_evaluations", "max_iterations", "opportunistic", "stall_iterations", "stall_tolerance"});
+                   "max_evaluations", "max_iterations", "opportunistic", "stall_iterations", "stall_tolerance",
+                   "variable_projection"});
       const std::string poll = b->String("poll", "gps_2n");
       if (poll == "gps_2n") o.pattern.poll = PatternSearchOptions::Poll::kGps2N;
       else if (poll == "mads_orthogonal") o.pattern.poll = PatternSearchOptions::Poll::kMadsOrthogonal;
@@ -231,6 +232,7 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
       o.pattern.stall_iterations =
           static_cast<int>(b->IntegerIn("stall_iterations", 0, 100000000, o.pattern.stall_iterations));
       o.pattern.stall_tolerance = b->Number("stall_tolerance", o.pattern.stall_tolerance);
+      o.pattern.variable_projection = b->Bool("variable_projection", o.pattern.variable_projection);
     }
   } else if (name == "cobyla") {
     s->backend = BackendKind::kCobyla;

@@ -3,11 +3,18 @@
 // outside the box are moved onto it (bounds are never violated); the general constraints are
 // handled by the extreme barrier (infeasible = +inf, with a phase one from an infeasible start)
 // or the progressive barrier of Audet & Dennis (2009), with violation h = sum of squares.
+// Variables the Nlp can minimise in closed form given the others (variable_projection.h) are
+// not polled; a search step (GPS/MADS theory's, MATLAB's SearchFcn) sets them to that minimiser
+// at the start and whenever a poll moved an incumbent. At a final point the poll is stationary
+// in the polled variables and the projected ones are optimal given them.
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
 #include <vector>
 
 #include "optimize/backends.h"
+#include "optimize/variable_projection.h"
 
 namespace modeshaper::optimize::internal {
 namespace {
@@ -37,31 +44,48 @@ Eigen::MatrixXd PollDirections(int n, PatternSearchOptions::Poll poll, std::mt19
 
 class Search {
  public:
-  Search(const Nlp& nlp, int max_evals) : nlp_(nlp), max_evals_(max_evals) {}
+  // `polled`: the variables the poll moves (all but the projected ones).
+  Search(const Nlp& nlp, int max_evals, const VariableProjection* projection, std::vector<int> polled)
+      : nlp_(nlp), max_evals_(max_evals), projection_(projection), polled_(std::move(polled)) {}
 
   Candidate Evaluate(const Eigen::VectorXd& x) {
     Candidate c;
     c.x = x;
     ++evaluations_;
-    if (!nlp_.Evaluate(x, false, &point_)) return c;
+    if (!nlp_.Evaluate(c.x, false, &point_)) return c;
     c.ok = true;
     c.f = point_.f;
-    c.h = Violation(nlp_, x, point_.c);
+    c.h = Violation(nlp_, c.x, point_.c);
     return c;
+  }
+
+  // The point with its projected variables at their minimiser; false when there is no
+  // projection, it fails, or it changes nothing.
+  bool Project(const Eigen::VectorXd& x, Eigen::VectorXd* out) const {
+    if (projection_ == nullptr) return false;
+    *out = x;
+    return projection_->Project(out) && *out != x;
   }
 
   bool Exhausted() const { return evaluations_ >= max_evals_; }
   int evaluations() const { return evaluations_; }
 
-  // Snaps a poll point onto the box.
+  // The poll point center + mesh * dir (dir over the polled variables), snapped onto the box.
   Eigen::VectorXd Poll(const Eigen::VectorXd& center, const Eigen::VectorXd& dir, double mesh) const {
-    Eigen::VectorXd x = center + mesh * dir.cwiseProduct(nlp_.scale());
-    return x.cwiseMax(nlp_.lower()).cwiseMin(nlp_.upper());
+    Eigen::VectorXd x = center;
+    for (std::size_t k = 0; k < polled_.size(); ++k) {
+      const int i = polled_[k];
+      const double d = dir(static_cast<Eigen::Index>(k));
+      if (d != 0) x(i) = std::clamp(center(i) + mesh * d * nlp_.scale()(i), nlp_.lower()(i), nlp_.upper()(i));
+    }
+    return x;
   }
 
  private:
   const Nlp& nlp_;
   int max_evals_;
+  const VariableProjection* projection_;
+  std::vector<int> polled_;
   int evaluations_ = 0;
   NlpPoint point_;  // reused: its vectors keep their storage between evaluations
 };
@@ -75,15 +99,24 @@ class PatternSearch : public Backend {
   void DoSolve(const Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options, const JobContext& ctx,
                SolverResult* result) const override {
     const PatternSearchOptions& o = options.pattern;
-    const int n = nlp.variables();
+    const std::unique_ptr<VariableProjection> projection =
+        o.variable_projection ? MakeVariableProjection(nlp) : nullptr;
+    std::vector<char> skip(static_cast<std::size_t>(nlp.variables()), 0);
+    if (projection) for (int i : projection->projected()) skip[static_cast<std::size_t>(i)] = 1;
+    std::vector<int> polled;
+    for (int i = 0; i < nlp.variables(); ++i)
+      if (!skip[static_cast<std::size_t>(i)]) polled.push_back(i);
+    const int n = static_cast<int>(polled.size());  // MATLAB's budgets count the polled variables
     const int max_evals = o.max_evaluations > 0 ? o.max_evaluations : 2000 * n;
     const int max_iter = o.max_iterations > 0 ? o.max_iterations : 100 * n;
     StopWatch watch(ctx, options.time_limit_s);
-    Search s(nlp, max_evals);
+    Search s(nlp, max_evals, projection.get(), polled);
     std::mt19937_64 rng(o.seed);
     const bool progressive = o.barrier == PatternSearchOptions::Barrier::kProgressive;
 
-    Candidate start = s.Evaluate(x0.cwiseMax(nlp.lower()).cwiseMin(nlp.upper()));
+    Eigen::VectorXd x_start = x0.cwiseMax(nlp.lower()).cwiseMin(nlp.upper());
+    if (Eigen::VectorXd projected; s.Project(x_start, &projected)) x_start = projected;
+    Candidate start = s.Evaluate(x_start);
     PatternSearchDetails details;
     // Incumbents: best feasible, and (progressive barrier, or phase one) best infeasible.
     Candidate feasible, infeasible;
@@ -134,39 +167,50 @@ class PatternSearch : public Backend {
       else if (progressive && feasible.ok && infeasible.ok) from_feasible = feasible.f <= infeasible.f;
       const Candidate& center = from_feasible ? feasible : infeasible;
       if (!center.ok) { status = SolveStatus::kDiverged; result->raw_status = "start_not_evaluable"; break; }
+      // Takes c as an incumbent when it is better (2) or, progressive barrier, only lowers the
+      // infeasible incumbent's violation (1); 0: rejected.
+      auto accept = [&](const Candidate& c) -> int {
+        if (!c.ok) return 0;
+        if (phase_one) {
+          if (c.h < infeasible.h) {
+            infeasible = c;
+            if (c.h == 0) { feasible = c; phase_one = false; }
+            return 2;
+          }
+        } else if (c.h == 0) {
+          if (!feasible.ok || c.f < feasible.f) { feasible = c; return 2; }
+        } else if (progressive && c.h <= h_max) {
+          // Dominates the infeasible incumbent, or at least lowers its violation.
+          if (!infeasible.ok || (c.h <= infeasible.h && c.f <= infeasible.f && (c.h < infeasible.h || c.f < infeasible.f))) {
+            infeasible = c;
+            return 2;
+          }
+          if (c.h < infeasible.h) {
+            infeasible = c;
+            return 1;
+          }
+        }
+        return 0;
+      };
       bool success = false, improving = false;
+      Eigen::VectorXd moved;  // the last point taken as an incumbent
       for (int k = 0; k < 2 * n && !s.Exhausted(); ++k) {
         // The last successful direction is polled first (MATLAB's "Success" order).
         const int col = last_success >= 0 ? (k == 0 ? last_success : (k <= last_success ? k - 1 : k)) : k;
         const Eigen::VectorXd x = s.Poll(center.x, dirs.col(col), mesh);
         if (x == center.x) continue;
-        Candidate c = s.Evaluate(x);
-        if (!c.ok) continue;
-        bool better = false;
-        if (phase_one) {
-          if (c.h < infeasible.h) {
-            infeasible = c;
-            better = true;
-            if (c.h == 0) { feasible = c; phase_one = false; }
-          }
-        } else if (c.h == 0) {
-          if (!feasible.ok || c.f < feasible.f) { feasible = c; better = true; }
-        } else if (progressive && c.h <= h_max) {
-          // Dominates the infeasible incumbent, or at least lowers its violation.
-          if (!infeasible.ok || (c.h <= infeasible.h && c.f <= infeasible.f && (c.h < infeasible.h || c.f < infeasible.f))) {
-            infeasible = c;
-            better = true;
-          } else if (c.h < infeasible.h) {
-            infeasible = c;
-            improving = true;
-          }
-        }
-        if (better) {
+        const int taken = accept(s.Evaluate(x));
+        if (taken > 0) moved = x;
+        if (taken == 1) improving = true;
+        if (taken == 2) {
           success = true;
           last_success = col;
           if (o.opportunistic) break;
         }
       }
+      // Search step: the moved incumbent's projected variables to their minimiser.
+      if (Eigen::VectorXd projected; moved.size() > 0 && !s.Exhausted() && s.Project(moved, &projected))
+        accept(s.Evaluate(projected));
       if (progressive && infeasible.ok) h_max = std::min(h_max, infeasible.h);
       history.push_back(progress());
       if (success) {

@@ -76,6 +76,12 @@ struct PatternSearchOptions {
   // its value over the last stall_iterations polls (0: off, MATLAB's budgets only).
   int stall_iterations = 50;
   double stall_tolerance = 1e-4;
+  // Ours (a search step in GPS/MADS terms, MATLAB's SearchFcn): when the Nlp has variables with
+  // a closed-form minimiser given the others (the relaxed formulation's free eigenvectors in
+  // the Frobenius norm), they are not polled: a search step sets them to that minimiser at the
+  // start and after every poll that moved an incumbent, and the budgets count the polled
+  // variables only (n = polled). false: poll every variable.
+  bool variable_projection = true;
   std::uint64_t seed = 1;       // MADS directions
 };
 

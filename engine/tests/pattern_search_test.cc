@@ -1,0 +1,123 @@
+// Pattern search's variable projection (the relaxed formulation's free eigenvectors set to
+// their minimiser by a search step instead of being polled).
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "optimize/study.h"
+#include "optimize/variable_projection.h"
+#include "optimize_fixtures.h"
+
+namespace modeshaper::optimize {
+namespace {
+
+using testing::PendulumSpec;
+using testing::Read;
+
+// 3-state affine structure, one unspecified eigenvalue: A~ = [[0, 1, 0], [a21, a22, 0], [0, 0,
+// a33]], target -0.5 +- 2j (exact at a21 = -4.25, a22 = -1). Relaxed: the free state is
+// (lambda, v) with lambda in [-10, phi = -2]; J = 0 at a33 = lambda, v = e3.
+Json RelaxedAffineSpec() {
+  return Json::parse(R"({"model": {"type": "affine",
+      "a0": {"rows": 3, "cols": 3, "data": [0, 1, 0, 0, 0, 0, 0, 0, -1]},
+      "free": [[2, 1], [2, 2], [3, 3]]},
+      "targets": [{"eigenvalue": [-0.5, 2], "eigenvector": [[1, 0], [-0.5, 2], [0, 0]]}],
+      "phi": -2, "formulation": "relaxed", "bounds": {"groups": {"entry": [-10, 10]}}})");
+}
+
+TEST(VariableProjection, SetsTheRelaxedFreeEigenvectorsToTheirMinimiser) {
+  const OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", "relaxed", R"("pattern_search")"));
+  const internal::DesignNlp nlp(s.problem, "/spec");
+  const auto projection = internal::MakeVariableProjection(nlp);
+  ASSERT_NE(projection, nullptr);
+  const int n = s.problem.model->states();
+  const int k = nlp.unspecified();
+  ASSERT_EQ(static_cast<int>(projection->projected().size()), k * n);
+  const int first = projection->projected().front();
+  EXPECT_EQ(projection->projected().back(), nlp.variables() - 1);
+
+  Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 1, 0));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = first; i < nlp.variables(); ++i) x(i) = u(rng);  // arbitrary free eigenvectors
+  NlpPoint before, after, grad;
+  ASSERT_TRUE(nlp.Evaluate(x, false, &before));
+  Eigen::VectorXd p = x;
+  ASSERT_TRUE(projection->Project(&p));
+  EXPECT_EQ(p.head(first), x.head(first));  // design and free eigenvalues untouched
+  ASSERT_TRUE(nlp.Evaluate(p, true, &grad));
+  after = grad;
+  EXPECT_LT(after.f, before.f);
+  for (int j = 0; j < k; ++j) {
+    const Eigen::VectorXd v = p.segment(first + j * n, n);
+    EXPECT_NEAR(v.cwiseAbs().maxCoeff(), 1.0, 1e-12);  // inside the [-1, 1] box, at its edge
+  }
+  // Stationary in the projected variables (the gradient's scale: the design part's).
+  const double scale = grad.grad.head(first).norm() + 1;
+  EXPECT_LT(grad.grad.tail(k * n).norm(), 1e-6 * scale) << grad.grad.tail(k * n).transpose();
+  // A minimum, not only stationary: any perturbation of one free eigenvector raises f.
+  for (int t = 0; t < 20; ++t) {
+    Eigen::VectorXd q = p;
+    const int j = t % k;
+    for (int i = 0; i < n; ++i) q(first + j * n + i) += 1e-3 * u(rng);
+    NlpPoint pq;
+    ASSERT_TRUE(nlp.Evaluate(q, false, &pq));
+    EXPECT_GE(pq.f, after.f);
+  }
+}
+
+TEST(VariableProjection, IsOfferedForTheRelaxedFrobeniusFormulationOnly) {
+  const OptimizeSpec strict = Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")"));
+  EXPECT_EQ(internal::MakeVariableProjection(internal::DesignNlp(strict.problem, "/spec")), nullptr);
+  Json two = PendulumSpec("[1,2]", "tight", "relaxed", R"("pattern_search")");
+  two["norm"] = "two";
+  const OptimizeSpec relaxed_two = Read(two);
+  EXPECT_EQ(internal::MakeVariableProjection(internal::DesignNlp(relaxed_two.problem, "/spec")), nullptr);
+}
+
+TEST(PatternSearch, ProjectsTheRelaxedFreeEigenvectorsInsteadOfPollingThem) {
+  OptimizeSpec s = Read(RelaxedAffineSpec());
+  s.solver.polish_iterations = 0;  // the backend's own answer
+  auto backend = MakeBackend(BackendKind::kPatternSearch);
+  SolverOptions off = s.solver;
+  off.pattern.variable_projection = false;
+  int exact_on = 0, exact_off = 0;
+  long evaluations_on = 0, evaluations_off = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const Eigen::VectorXd start = RandomStart(s.problem, 11, trial);
+    const TrialResult on = Optimize(s.problem, *backend, s.solver, start, JobContext());
+    const TrialResult no = Optimize(s.problem, *backend, off, start, JobContext());
+    exact_on += on.figures.j_comp < 1e-4 && on.status == SolveStatus::kConverged;
+    exact_off += no.figures.j_comp < 1e-4 && no.status == SolveStatus::kConverged;
+    evaluations_on += on.solve.evaluations;
+    evaluations_off += no.solve.evaluations;
+    // The known optimum: a21 = -4.25, a22 = -1 and the free state on a33's eigenvector.
+    if (on.status == SolveStatus::kConverged) {
+      EXPECT_NEAR(on.parameters(0), -4.25, 1e-3);
+      EXPECT_NEAR(on.parameters(1), -1.0, 1e-3);
+      EXPECT_NEAR(on.solve.f, 0.0, 1e-8);
+      const Eigen::VectorXd v = on.solve.x.tail(3);
+      EXPECT_NEAR(std::abs(v(2)), 1.0, 1e-6);
+    }
+  }
+  // Measured: 4 of the 6 starts either way (the other two end at a local minimum, J_comp 0.19,
+  // with and without the projection), in 2521 instead of 5849 evaluations.
+  EXPECT_GE(exact_on, 4);
+  EXPECT_GE(exact_on, exact_off);
+  EXPECT_LT(evaluations_on, evaluations_off);  // 3 of the 7 variables are no longer polled
+}
+
+TEST(PatternSearch, ReadsTheVariableProjectionSwitch) {
+  EXPECT_TRUE(Read(PendulumSpec("[1,2]", "tight", "relaxed", R"("pattern_search")")).solver.pattern.variable_projection);
+  EXPECT_FALSE(Read(PendulumSpec("[1,2]", "tight", "relaxed", R"({"name": "pattern_search", "variable_projection": false})"))
+                   .solver.pattern.variable_projection);
+  try {
+    Read(PendulumSpec("[1,2]", "tight", "relaxed", R"({"name": "pattern_search", "variable_projection": 1})"));
+    ADD_FAILURE() << "a number was accepted";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.error().path, "/spec/backend/variable_projection");
+  }
+}
+
+}  // namespace
+}  // namespace modeshaper::optimize
