@@ -26,6 +26,8 @@ struct StrictScratch {
   Eigen::PartialPivLU<Eigen::MatrixXcd> lu;
   Eigen::MatrixXcd v, w;
   Eigen::VectorXd wv, g_full, g_design;  // ChainToReduced
+  Eigen::MatrixXd gn_dt, gn_re, gn_im;    // GaussNewtonInY
+  Eigen::VectorXd gn_rr, gn_ii;
 };
 thread_local StrictScratch strict_scratch;
 
@@ -135,36 +137,58 @@ Eigen::MatrixXd DesignNlp::ReducedJacobian(const Eigen::SparseMatrix<double>& ja
 Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eigen::MatrixXcd& xs) const {
   // dR(i, c)/dy = sum_k dA(i, k)/dy X(k, c): block i of day's rows, times X^T.
   // In real arithmetic (day is real): rows = Xr^T D_i + j Xi^T D_i and Re(rows^H rows) =
-  // Re^T Re + Im^T Im, each sum in the order of the complex products it replaces.
+  // Re^T Re + Im^T Im. The loops run over y's index innermost (contiguous, so they vectorise);
+  // every entry is still summed in the order of the complex products it replaces (k, then c,
+  // from 0), so the result is the same bit for bit as the entry-by-entry loops it replaced.
   const auto n = xs.rows();
   const auto m = xs.cols();
   const auto ny = day.cols();
-  const Eigen::MatrixXd xr = xs.real(), xi = xs.imag();
+  StrictScratch& sc = strict_scratch;
+  Eigen::MatrixXd& dt = sc.gn_dt;  // ny x n: D_i^T
+  Eigen::MatrixXd& re = sc.gn_re;  // ny x m: (Xr^T D_i)^T
+  Eigen::MatrixXd& im = sc.gn_im;
+  Eigen::VectorXd& rr = sc.gn_rr;
+  Eigen::VectorXd& ii = sc.gn_ii;
+  dt.resize(ny, n);
+  re.resize(ny, m);
+  im.resize(ny, m);
+  rr.resize(ny);
+  ii.resize(ny);
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(ny, ny);
-  Eigen::MatrixXd re(m, ny), im(m, ny);
   for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index b = 0; b < ny; ++b)
+    for (Eigen::Index k = 0; k < n; ++k) dt.col(k) = day.row(i * n + k).transpose();
+    for (Eigen::Index c = 0; c < m; ++c) {
+      double* __restrict r = re.col(c).data();
+      double* __restrict q = im.col(c).data();
+      for (Eigen::Index b = 0; b < ny; ++b) r[b] = q[b] = 0;
+      for (Eigen::Index k = 0; k < n; ++k) {
+        const double xr = xs(k, c).real(), xi = xs(k, c).imag();
+        const double* __restrict d = dt.col(k).data();
+        for (Eigen::Index b = 0; b < ny; ++b) {
+          r[b] += xr * d[b];
+          q[b] += xi * d[b];
+        }
+      }
+    }
+    for (Eigen::Index b = 0; b < ny; ++b) {  // lower triangle a >= b; the products commute exactly
+      double* __restrict pr = rr.data();
+      double* __restrict pi = ii.data();
+      for (Eigen::Index a = b; a < ny; ++a) pr[a] = pi[a] = 0;
       for (Eigen::Index c = 0; c < m; ++c) {
-        double sr = 0, si = 0;
-        for (Eigen::Index k = 0; k < n; ++k) {
-          const double d = day(i * n + k, b);
-          sr += xr(k, c) * d;
-          si += xi(k, c) * d;
+        const double* __restrict r = re.col(c).data();
+        const double* __restrict q = im.col(c).data();
+        const double rb = r[b], qb = q[b];
+        for (Eigen::Index a = b; a < ny; ++a) {
+          pr[a] += r[a] * rb;
+          pi[a] += q[a] * qb;
         }
-        re(c, b) = sr;
-        im(c, b) = si;
       }
-    for (Eigen::Index b = 0; b < ny; ++b)
-      for (Eigen::Index a = b; a < ny; ++a) {  // symmetric: the products commute exactly
-        double rr = 0, ii = 0;
-        for (Eigen::Index c = 0; c < m; ++c) {
-          rr += re(c, a) * re(c, b);
-          ii += im(c, a) * im(c, b);
-        }
-        h(a, b) += rr + ii;
-        if (a != b) h(b, a) = h(a, b);
-      }
+      double* __restrict hb = h.col(b).data();
+      for (Eigen::Index a = b; a < ny; ++a) hb[a] += pr[a] + pi[a];
+    }
   }
+  for (Eigen::Index b = 0; b < ny; ++b)
+    for (Eigen::Index a = b + 1; a < ny; ++a) h(b, a) = h(a, b);
   return h;
 }
 
