@@ -8,7 +8,7 @@
 //      every inter-arrival period against the nominal 1 / rate (p50 / p99 / max), lost samples.
 // Usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W]
 //                      [--plant ID --rate HZ --plant-seconds S] [--client-filter on|off]
-//                      [--bare-release-delay-ms MS]  (the bare pair's unregister delay, 100)
+//                      [--bare-release-delay-ms MS]  (the bare pair's unregister delay, 1000)
 //        service_bench watch PLANT_ID [RATE_HZ [SECONDS]]                (the plant stream only)
 //        service_bench echo                                              (the baseline peer)
 // service/bench/run.sh starts a private server and plant and runs it.
@@ -27,6 +27,7 @@
 #include <vector>
 
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -63,6 +64,13 @@ struct Stats {
   std::string stalled;  // non-empty: what was outstanding when no answer came for 10 s
 };
 
+// User + system CPU time of this process so far, all threads (the SDK's DDS threads too).
+double ProcessCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
+}
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -85,7 +93,7 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
   // the SDK does (clients/sdk/src/client.cc, kReleaseDelay), an instance is unregistered only
   // once its answer is `release_delay` old, so that the request has been acknowledged first.
   std::deque<std::pair<std::uint64_t, Clock::time_point>> answered;
-  std::chrono::milliseconds release_delay{100};
+  std::chrono::milliseconds release_delay{1000};
   std::atomic<std::uint64_t> received{0};
   std::atomic<std::uint64_t> unregister_failures{0};
   std::vector<double> unregister_us;  // time each unregister_instance call took
@@ -345,7 +353,7 @@ int main(int argc, char** argv) {
   std::size_t count = 2000, inflight = 16;
   double seconds = 5, plant_rate = 1000, plant_seconds = 10;
   bool client_filter = true;  // the SDK's client_id content filter on statuses and results
-  std::chrono::milliseconds bare_release_delay{100};  // as the SDK's kReleaseDelay; 0: at once
+  std::chrono::milliseconds bare_release_delay{1000};  // as the SDK's kReleaseDelay; 0: at once
   for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
     if (a[i] == "--server") server = a[i + 1];
     else if (a[i] == "--count") count = std::stoul(a[i + 1]);
@@ -378,6 +386,7 @@ int main(int argc, char** argv) {
   Stats bare;
   std::uint64_t bare_unregister_failures = 0;
   std::size_t bare_history_left = 0;
+  double bare_cpu_us_per_pair = 0;  // this process only (the echo child is not counted)
   {
     Pair& p = *new Pair;  // never deleted: see Leave
     p.release_delay = bare_release_delay;
@@ -406,7 +415,9 @@ int main(int argc, char** argv) {
       }
       return static_cast<std::size_t>(p.received.load());
     };
+    const double cpu0 = ProcessCpuSeconds();
     bare = Measure(count, seconds, inflight, start, wait_done, &p.rtt_us);
+    bare_cpu_us_per_pair = bare.completed > 0 ? (ProcessCpuSeconds() - cpu0) * 1e6 / bare.completed : 0;
     // The echo peer goes first, so that the pair's participant is deleted with nobody
     // writing to it (a participant deleted mid-stream has hung here once).
     kill(child, SIGTERM);
@@ -438,6 +449,7 @@ int main(int argc, char** argv) {
     Leave(1);
   }
   std::vector<double> rtt, engine_s, server_s;
+  std::vector<std::string> results;  // result JSON of every job, parsed after the run
   std::deque<std::pair<modeshaper::sdk::Job, Clock::time_point>> outstanding;
   std::size_t done = 0, failures = 0;
   std::string first_error;
@@ -447,12 +459,13 @@ int main(int argc, char** argv) {
   auto wait_done = [&](std::size_t n) {
     while (done < n && !outstanding.empty()) {
       auto& [j, t] = outstanding.front();
-      const modeshaper::sdk::Outcome o = j.Wait(std::chrono::seconds(10));
+      modeshaper::sdk::Outcome o = j.Wait(std::chrono::seconds(10));
       if (o.error_code == "timeout") break;
       rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t).count());
       server_s.push_back(o.wall_time_s * 1e6);
-      const auto doc = nlohmann::json::parse(o.result_json, nullptr, false);
-      if (!doc.is_discarded() && doc.contains("wall_time_s")) engine_s.push_back(doc["wall_time_s"].get<double>() * 1e6);
+      // Parsed after the run: this program's own analysis is not the service's cost (it was
+      // ~15 % of this process's CPU inside the timed loop; the bare pair parses nothing).
+      results.push_back(std::move(o.result_json));
       if (!o.ok) {
         ++failures;
         if (first_error.empty()) first_error = o.error_code + ": " + o.error_message;
@@ -462,7 +475,13 @@ int main(int argc, char** argv) {
     }
     return done;
   };
+  const double cpu0 = ProcessCpuSeconds();
   const Stats svc = Measure(count, seconds, inflight, start, wait_done, &rtt);
+  const double client_cpu_us_per_job = svc.completed > 0 ? (ProcessCpuSeconds() - cpu0) * 1e6 / svc.completed : 0;
+  for (const std::string& r : results) {
+    const auto doc = nlohmann::json::parse(r, nullptr, false);
+    if (!doc.is_discarded() && doc.contains("wall_time_s")) engine_s.push_back(doc["wall_time_s"].get<double>() * 1e6);
+  }
   if (failures > 0) std::cerr << "service_bench: " << failures << " jobs failed, first: " << first_error << "\n";
   std::cerr << "service: p50 " << svc.p50_us << " us, p99 " << svc.p99_us << " us, " << svc.rate << " jobs/s"
             << (svc.stalled.empty() ? "" : " STALLED " + svc.stalled) << "\n";
@@ -478,6 +497,8 @@ int main(int argc, char** argv) {
        {{"server_wall_p50", Percentile(server_s, 0.5)}, {"server_wall_p99", Percentile(server_s, 0.99)},
         {"engine_p50", Percentile(engine_s, 0.5)}, {"engine_p99", Percentile(engine_s, 0.99)}}}};
   out["service_small_job"]["failures"] = failures;
+  out["service_small_job"]["client_cpu_us_per_job"] = client_cpu_us_per_job;
+  out["bare_fastdds"]["client_cpu_us_per_pair"] = bare_cpu_us_per_pair;
   out["bare_fastdds"]["unregister_failures"] = bare_unregister_failures;
   out["bare_fastdds"]["request_history_left"] = bare_history_left;
   if (!plant.empty()) {

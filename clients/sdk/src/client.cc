@@ -211,11 +211,12 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   // good (and the walk may go on to notify a change not acknowledged yet). Every later removal
   // searches the history linearly past these leftovers: the service benchmark's bare pair,
   // which releases its requests the same way, held 65 557 changes after 38 000 round trips
-  // (none with this delay). A request is
-  // acknowledged within a heartbeat period (10 ms) plus the reader's response delay (5 ms) of
-  // reaching the server, long before its answer is 100 ms old; the unregister then finds the
-  // request gone and removes only itself.
-  static constexpr std::chrono::milliseconds kReleaseDelay{100};
+  // (none with a 100 ms delay). A request is normally acknowledged within a heartbeat period
+  // (10 ms) plus the reader's response delay (5 ms) of reaching the server; 1 s (the writer's
+  // max_blocking_time) leaves room for a loaded host's stalls, and the unregister then finds
+  // the request gone and removes only itself. It keeps at most (jobs per second x 1 s)
+  // answered instances registered, far below the profile's 100 000.
+  static constexpr std::chrono::milliseconds kReleaseDelay{1000};
 
   // Unregisters the answered request instances whose answers are old enough (all of them if
   // `all`, for a write that failed on the writer's instance limit).
