@@ -207,15 +207,16 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   // backwards and keeps an iterator to the next one; the unregister's notification removes all
   // of the instance's changes (DataWriterHistory::remove_instance_changes), so when the request
   // is still there -- both acknowledged in the same batch -- the history shifts under that
-  // iterator and one change is skipped: never notified, it stays in the KEEP_ALL history for
-  // good (and the walk may go on to notify a change not acknowledged yet). Every later removal
-  // searches the history linearly past these leftovers: the service benchmark's bare pair,
-  // which releases its requests the same way, held 65 557 changes after 38 000 round trips
-  // (none with a 100 ms delay). A request is normally acknowledged within a heartbeat period
-  // (10 ms) plus the reader's response delay (5 ms) of reaching the server; 1 s (the writer's
-  // max_blocking_time) leaves room for a loaded host's stalls, and the unregister then finds
-  // the request gone and removes only itself. It keeps at most (jobs per second x 1 s)
-  // answered instances registered, far below the profile's 100 000.
+  // iterator and the walk goes on from the wrong place: changes are left in the KEEP_ALL
+  // history, never notified, for good (and, from reading, one not acknowledged yet may be
+  // notified). Every later removal searches the history linearly past these leftovers: the
+  // service benchmark's bare pair, which releases its requests the same way, held 65 557
+  // changes after 38 000 round trips (none with a 100 ms delay). A request is normally
+  // acknowledged within a heartbeat period (10 ms) plus the reader's response delay (5 ms) of
+  // reaching the server; 1 s (the writer's max_blocking_time) leaves room for a loaded host's
+  // stalls, and the unregister then finds the request gone and removes only itself. It keeps
+  // at most (jobs per second x 1 s) answered instances registered, far below the profile's
+  // 100 000.
   static constexpr std::chrono::milliseconds kReleaseDelay{1000};
 
   // Unregisters the answered request instances whose answers are old enough (all of them if
