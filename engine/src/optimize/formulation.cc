@@ -19,12 +19,23 @@ struct ClosedLoopCache {
 };
 thread_local ClosedLoopCache closed_loop_cache;
 
+// Per-thread storage of an evaluation with derivatives (design, full parameters, the model's
+// derivatives), reused across calls.
+struct EvaluateScratch {
+  Eigen::VectorXd design, full;
+  models::Derivatives d;
+  Eigen::VectorXd objective_design, objective_full;  // EvaluateObjective
+  Eigen::MatrixXcd objective_r;
+};
+thread_local EvaluateScratch evaluate_scratch;
+
 // Per-thread solvers and scratch of the strict evaluation, reused so that an evaluation does
 // not reallocate their storage (compute() overwrites every entry it reads: same results).
 struct StrictScratch {
   Eigen::EigenSolver<Eigen::MatrixXd> es;
   Eigen::PartialPivLU<Eigen::MatrixXcd> lu;
-  Eigen::MatrixXcd v, w;
+  Eigen::MatrixXcd r, v, w;
+  EigenSplit split;
   Eigen::VectorXd wv, g_full, g_design;  // ChainToReduced
   Eigen::MatrixXd gn_dt, gn_re, gn_im;    // GaussNewtonInY
   Eigen::VectorXd gn_rr, gn_ii;
@@ -199,85 +210,111 @@ bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
     *f = p.f;
     return true;
   }
-  const Eigen::MatrixXd a = problem_.model->ClosedLoop(ToParameters(x));
+  EvaluateScratch& s = evaluate_scratch;
+  DesignInto(x.head(map_.reduced()), &s.objective_design);
+  FullParametersInto(s.objective_design, &s.objective_full);
+  const Eigen::MatrixXd a = problem_.model->ClosedLoop(s.objective_full);
   if (!a.allFinite()) return false;
-  const double j = MatrixNorm(Residual(a, targets_.x, targets_.lambda), problem_.norm);
+  ResidualInto(a, targets_.x, targets_.lambda, &s.objective_r);
+  const double j = MatrixNorm(s.objective_r, problem_.norm);
   *f = 0.5 * j * j;
   return std::isfinite(*f);
 }
 
 bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
   const int ny = map_.reduced();
-  const Eigen::VectorXd y = x.head(ny);
-  models::Derivatives d;
-  Eigen::VectorXd design;
+  const auto y = x.head(ny);
+  EvaluateScratch& s = evaluate_scratch;
   ClosedLoopCache& cache = closed_loop_cache;
+  const Eigen::VectorXd* design = nullptr;
+  const Eigen::MatrixXd* a = nullptr;
   if (derivatives) {
-    design = map_.Design(y);
-    d = problem_.model->Differentiate(FullParameters(problem_, design));
-  } else if (cache.owner == id_ && cache.y == y) {
-    design = cache.design;
-    d.a = cache.a;
+    DesignInto(y, &s.design);
+    FullParametersInto(s.design, &s.full);
+    s.d = problem_.model->Differentiate(s.full);
+    design = &s.design;
+    a = &s.d.a;
   } else {
-    design = map_.Design(y);
-    d.a = problem_.model->ClosedLoop(FullParameters(problem_, design));
-    cache.owner = id_;
-    cache.y = y;
-    cache.design = design;
-    cache.a = d.a;
+    if (!(cache.owner == id_ && cache.y == y)) {
+      cache.owner = id_;
+      cache.y = y;
+      DesignInto(y, &cache.design);
+      FullParametersInto(cache.design, &s.full);
+      cache.a = problem_.model->ClosedLoop(s.full);
+    }
+    design = &cache.design;
+    a = &cache.a;
   }
-  if (!d.a.allFinite()) return false;
+  if (!a->allFinite()) return false;
   const int nlin = LinearCount();
   out->c.resize(constraints());
-  for (int k = 0; k < nlin; ++k) out->c(k) = design(map_.dependent()[static_cast<std::size_t>(k)]);
+  for (int k = 0; k < nlin; ++k) out->c(k) = (*design)(map_.dependent()[static_cast<std::size_t>(k)]);
   if (derivatives) {
     out->hessian.resize(0, 0);
     out->grad.setZero(variables());
     out->jac.setZero(constraints(), variables());
     for (int k = 0; k < nlin; ++k) out->jac.row(k).head(ny) = map_.t().row(map_.dependent()[static_cast<std::size_t>(k)]);
   }
-  const bool ok = problem_.formulation == Formulation::kStrict ? EvaluateStrict(y, d, derivatives, out)
-                                                               : EvaluateRelaxed(x, d, derivatives, out);
+  // (s.d.jacobian is only read when derivatives were asked for, i.e. just computed.)
+  const bool ok = problem_.formulation == Formulation::kStrict ? EvaluateStrict(*a, s.d.jacobian, derivatives, out)
+                                                               : EvaluateRelaxed(x, *a, s.d.jacobian, derivatives, out);
   return ok && std::isfinite(out->f) && out->c.allFinite() &&
          (!derivatives || (out->grad.allFinite() && out->jac.allFinite() && out->hessian.allFinite()));
 }
 
-bool DesignNlp::EvaluateStrict(const Eigen::VectorXd&, const models::Derivatives& d, bool derivatives,
+void DesignNlp::DesignInto(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* design) const {
+  // map_.Design(y) = d0 + T y, evaluated as T y then + d0 (the same sums: IEEE addition commutes).
+  design->resize(map_.t().rows());
+  design->noalias() = map_.t() * y;
+  *design += map_.d0();
+}
+
+void DesignNlp::FullParametersInto(const Eigen::VectorXd& design, Eigen::VectorXd* full) const {
+  *full = problem_.nominal;  // FullParameters(problem_, design) without a new vector
+  for (std::size_t k = 0; k < problem_.design.size(); ++k) (*full)(problem_.design[k]) = design(static_cast<Eigen::Index>(k));
+}
+
+bool DesignNlp::EvaluateStrict(const Eigen::MatrixXd& a, const Eigen::SparseMatrix<double>& jacobian, bool derivatives,
                                NlpPoint* out) const {
-  const Eigen::MatrixXcd r = Residual(d.a, targets_.x, targets_.lambda);
+  StrictScratch& sc = strict_scratch;
+  Eigen::MatrixXcd& r = sc.r;
+  ResidualInto(a, targets_.x, targets_.lambda, &r);
   const double j = MatrixNorm(r, problem_.norm);
   out->f = 0.5 * j * j;  // eq. 90 minimised as J1^2 / 2: same minimiser, smooth at J1 = 0
-  if (derivatives && gauss_newton()) out->hessian = GaussNewtonInY(ReducedJacobian(d.jacobian), targets_.x);
+  if (derivatives && gauss_newton()) out->hessian = GaussNewtonInY(ReducedJacobian(jacobian), targets_.x);
   if (unspecified_ == 0) {
-    if (derivatives) out->grad.head(map_.reduced()) = ChainToReduced(d.jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
+    if (derivatives) out->grad.head(map_.reduced()) = ChainToReduced(jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
     return true;
   }
-  Eigen::EigenSolver<Eigen::MatrixXd>& es = strict_scratch.es;
-  es.compute(d.a, derivatives);
+  // Eigenvalues only unless derivatives are asked for: the assignment to the targets and the
+  // constraints need no eigenvectors (the Schur vectors are not accumulated either).
+  Eigen::EigenSolver<Eigen::MatrixXd>& es = sc.es;
+  es.compute(a, derivatives);
   if (es.info() != Eigen::Success) return false;
-  const EigenSplit split = SplitEigenvalues(targets_.lambda, es.eigenvalues());
+  EigenSplit& split = sc.split;
+  SplitEigenvaluesInto(targets_.lambda, es.eigenvalues(), &split);
   const int nlin = LinearCount();
   for (int k = 0; k < unspecified_; ++k) out->c(nlin + k) = es.eigenvalues()(split.unspecified[static_cast<std::size_t>(k)]).real();
   if (!derivatives) return true;
-  out->grad.head(map_.reduced()) = ChainToReduced(d.jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
+  out->grad.head(map_.reduced()) = ChainToReduced(jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
   // d lambda_i = w_i^H dA v_i with W = V^-1 (rows are the left eigenvectors, w_i^H v_i = 1).
-  Eigen::MatrixXcd& v = strict_scratch.v;
-  Eigen::MatrixXcd& w = strict_scratch.w;
+  Eigen::MatrixXcd& v = sc.v;
+  Eigen::MatrixXcd& w = sc.w;
   v = es.eigenvectors();
-  Eigen::PartialPivLU<Eigen::MatrixXcd>& lu = strict_scratch.lu;
+  Eigen::PartialPivLU<Eigen::MatrixXcd>& lu = sc.lu;
   lu.compute(v);
   w = lu.inverse();
   if (!w.allFinite()) return false;
   for (int k = 0; k < unspecified_; ++k) {
     const int i = split.unspecified[static_cast<std::size_t>(k)];
     const Eigen::MatrixXd dlam_da = (w.row(i).transpose() * v.col(i).transpose()).real();
-    out->jac.row(nlin + k).head(map_.reduced()) = ChainToReduced(d.jacobian, dlam_da).transpose();
+    out->jac.row(nlin + k).head(map_.reduced()) = ChainToReduced(jacobian, dlam_da).transpose();
   }
   return true;
 }
 
-bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivatives& d, bool derivatives,
-                                NlpPoint* out) const {
+bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const Eigen::MatrixXd& a,
+                                const Eigen::SparseMatrix<double>& jacobian, bool derivatives, NlpPoint* out) const {
   const int n = problem_.model->states();
   const int m = static_cast<int>(targets_.lambda.size());
   const int ny = map_.reduced();
@@ -293,17 +330,17 @@ bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivati
     xs.col(m + k) = (v / norms(k)).cast<std::complex<double>>();
     ls(m + k) = x(ny + k);
   }
-  const Eigen::MatrixXcd r = Residual(d.a, xs, ls);  // eq. 91, all eigenstates
+  const Eigen::MatrixXcd r = Residual(a, xs, ls);  // eq. 91, all eigenstates
   const double j = MatrixNorm(r, problem_.norm);
   out->f = 0.5 * j * j;
   if (!derivatives) return true;
   const Eigen::MatrixXcd g = HalfSquareGradient(r, problem_.norm);
-  out->grad.head(ny) = ChainToReduced(d.jacobian, GradientInA(g, xs));
+  out->grad.head(ny) = ChainToReduced(jacobian, GradientInA(g, xs));
   if (gauss_newton()) {
     // Jr columns: y (dA~ xs), then per free state k: lambda_k (-v_k) and its raw vector u_k
     // ((A~ - lambda_k I)(I - v v^T) / |u_k|); the free states' residual columns are real.
     const int nv = variables();
-    const Eigen::MatrixXd day = ReducedJacobian(d.jacobian);
+    const Eigen::MatrixXd day = ReducedJacobian(jacobian);
     Eigen::MatrixXcd jr = Eigen::MatrixXcd::Zero(static_cast<Eigen::Index>(n) * (m + unspecified_), nv);
     const int cols = m + unspecified_;
     for (int i = 0; i < n; ++i) {
@@ -312,7 +349,7 @@ bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivati
     }
     for (int k = 0; k < unspecified_; ++k) {
       const Eigen::VectorXd vt = xs.col(m + k).real();
-      const Eigen::MatrixXd dr_du = (d.a - x(ny + k) * Eigen::MatrixXd::Identity(n, n)) *
+      const Eigen::MatrixXd dr_du = (a - x(ny + k) * Eigen::MatrixXd::Identity(n, n)) *
                                     (Eigen::MatrixXd::Identity(n, n) - vt * vt.transpose()) / norms(k);
       for (int i = 0; i < n; ++i) {
         const int row = i * cols + m + k;
@@ -326,7 +363,7 @@ bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivati
     const Eigen::VectorXd vt = xs.col(m + k).real();
     const Eigen::VectorXd gk = g.col(m + k).real();  // the residual of a real eigenstate is real
     out->grad(ny + k) = -gk.dot(vt);
-    const Eigen::VectorXd g_vt = d.a.transpose() * gk - x(ny + k) * gk;
+    const Eigen::VectorXd g_vt = a.transpose() * gk - x(ny + k) * gk;
     out->grad.segment(ny + unspecified_ + k * n, n) = (g_vt - vt * vt.dot(g_vt)) / norms(k);
   }
   return true;

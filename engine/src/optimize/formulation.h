@@ -22,6 +22,7 @@ class DesignMap {
   const std::vector<int>& dependent() const { return dependent_; }
   Eigen::VectorXd Design(const Eigen::VectorXd& y) const { return d0_ + t_ * y; }
   const Eigen::MatrixXd& t() const { return t_; }
+  const Eigen::VectorXd& d0() const { return d0_; }
   Eigen::VectorXd Reduce(const Eigen::VectorXd& design) const;  // the independent entries
 
  private:
@@ -64,8 +65,14 @@ class DesignNlp : public Nlp {
   Eigen::MatrixXd ReducedJacobian(const Eigen::SparseMatrix<double>& jac) const;
   // Gauss-Newton Hessian Re(Jr^H Jr) of |A~ Xs - Xs Ls|_F^2 / 2 in y, for dA~/dy = day.
   Eigen::MatrixXd GaussNewtonInY(const Eigen::MatrixXd& day, const Eigen::MatrixXcd& xs) const;
-  bool EvaluateStrict(const Eigen::VectorXd& y, const models::Derivatives& d, bool derivatives, NlpPoint* out) const;
-  bool EvaluateRelaxed(const Eigen::VectorXd& x, const models::Derivatives& d, bool derivatives, NlpPoint* out) const;
+  // a = A~ at x; jacobian = d vec(A~)/dp, read only when derivatives is true.
+  bool EvaluateStrict(const Eigen::MatrixXd& a, const Eigen::SparseMatrix<double>& jacobian, bool derivatives,
+                      NlpPoint* out) const;
+  bool EvaluateRelaxed(const Eigen::VectorXd& x, const Eigen::MatrixXd& a, const Eigen::SparseMatrix<double>& jacobian,
+                       bool derivatives, NlpPoint* out) const;
+  // map_.Design(y) and FullParameters(problem_, design) into existing vectors.
+  void DesignInto(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* design) const;
+  void FullParametersInto(const Eigen::VectorXd& design, Eigen::VectorXd* full) const;
 
   OptimizeProblem problem_;
   DesignMap map_;

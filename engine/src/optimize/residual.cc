@@ -1,7 +1,9 @@
 #include "optimize/residual.h"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
+#include <stdexcept>
 
 #include <Eigen/SVD>
 
@@ -21,15 +23,22 @@ TargetMatrices Targets(const OptimizeProblem& p) {
 }
 
 Eigen::MatrixXcd Residual(const Eigen::MatrixXd& a, const Eigen::MatrixXcd& x, const Eigen::VectorXcd& lambda) {
+  Eigen::MatrixXcd r;
+  ResidualInto(a, x, lambda, &r);
+  return r;
+}
+
+void ResidualInto(const Eigen::MatrixXd& a, const Eigen::MatrixXcd& x, const Eigen::VectorXcd& lambda, Eigen::MatrixXcd* r) {
   // A~ is real: two real products instead of a complex one on a complex copy of A~.
   const Eigen::Index n = a.rows(), m = x.cols();
-  Eigen::MatrixXd re(n, m), im(n, m);
+  thread_local Eigen::MatrixXd re, im;
+  re.resize(n, m);
+  im.resize(n, m);
   re.noalias() = a * x.real();
   im.noalias() = a * x.imag();
-  Eigen::MatrixXcd r(n, m);
+  r->resize(n, m);
   for (Eigen::Index j = 0; j < m; ++j)
-    for (Eigen::Index i = 0; i < n; ++i) r(i, j) = std::complex<double>(re(i, j), im(i, j)) - x(i, j) * lambda(j);
-  return r;
+    for (Eigen::Index i = 0; i < n; ++i) (*r)(i, j) = std::complex<double>(re(i, j), im(i, j)) - x(i, j) * lambda(j);
 }
 
 double MatrixNorm(const Eigen::MatrixXcd& r, Norm norm) {
@@ -57,18 +66,114 @@ Eigen::MatrixXd GradientInA(const Eigen::MatrixXcd& g, const Eigen::MatrixXcd& x
   return (g.conjugate() * x.transpose()).real();
 }
 
+namespace {
+
+// MatchEigenvalues (core/assignment.cc: cost |target - computed|, MinCostAssignment's
+// potentials Hungarian) with its cost matrix and vectors in per-thread scratch: the same
+// operations in the same order, so the same assignment, without its ~10 allocations per call.
+struct AssignmentScratch {
+  Eigen::MatrixXd cost;
+  std::vector<double> u, v, minv;
+  std::vector<int> p, way;
+  std::vector<char> used;
+};
+
+void MatchEigenvaluesInto(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& computed, std::vector<int>* row_to_col) {
+  thread_local AssignmentScratch sc;
+  const int n = static_cast<int>(targets.size());
+  const int m = static_cast<int>(computed.size());
+  sc.cost.resize(n, m);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < m; ++j) sc.cost(i, j) = std::abs(targets(i) - computed(j));
+  if (n > m) throw std::invalid_argument("MinCostAssignment: more rows than columns");
+  const double inf = std::numeric_limits<double>::infinity();
+  const Eigen::MatrixXd& cost = sc.cost;
+  sc.u.assign(static_cast<std::size_t>(n + 1), 0.0);
+  sc.v.assign(static_cast<std::size_t>(m + 1), 0.0);
+  sc.p.assign(static_cast<std::size_t>(m + 1), 0);
+  sc.way.assign(static_cast<std::size_t>(m + 1), 0);
+  std::vector<double>& u = sc.u;
+  std::vector<double>& v = sc.v;
+  std::vector<double>& minv = sc.minv;
+  std::vector<int>& p = sc.p;
+  std::vector<int>& way = sc.way;
+  std::vector<char>& used = sc.used;
+  for (int i = 1; i <= n; ++i) {
+    p[0] = i;
+    int j0 = 0;
+    minv.assign(static_cast<std::size_t>(m + 1), inf);
+    used.assign(static_cast<std::size_t>(m + 1), 0);
+    do {
+      used[static_cast<std::size_t>(j0)] = 1;
+      const int i0 = p[static_cast<std::size_t>(j0)];
+      double delta = inf;
+      int j1 = 0;
+      for (int j = 1; j <= m; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        if (used[uj]) continue;
+        const double cur = cost(i0 - 1, j - 1) - u[static_cast<std::size_t>(i0)] - v[uj];
+        if (cur < minv[uj]) {
+          minv[uj] = cur;
+          way[uj] = j0;
+        }
+        if (minv[uj] < delta) {
+          delta = minv[uj];
+          j1 = j;
+        }
+      }
+      for (int j = 0; j <= m; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        if (used[uj]) {
+          u[static_cast<std::size_t>(p[uj])] += delta;
+          v[uj] -= delta;
+        } else {
+          minv[uj] -= delta;
+        }
+      }
+      j0 = j1;
+    } while (p[static_cast<std::size_t>(j0)] != 0);
+    do {
+      const int j1 = way[static_cast<std::size_t>(j0)];
+      p[static_cast<std::size_t>(j0)] = p[static_cast<std::size_t>(j1)];
+      j0 = j1;
+    } while (j0 != 0);
+  }
+  row_to_col->assign(static_cast<std::size_t>(n), -1);
+  for (int j = 1; j <= m; ++j)
+    if (p[static_cast<std::size_t>(j)] != 0) (*row_to_col)[static_cast<std::size_t>(p[static_cast<std::size_t>(j)] - 1)] = j - 1;
+}
+
+}  // namespace
+
 EigenSplit SplitEigenvalues(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& eigenvalues) {
   EigenSplit s;
-  std::vector<char> used(static_cast<std::size_t>(eigenvalues.size()), 0);
+  SplitEigenvaluesInto(targets, eigenvalues, &s);
+  return s;
+}
+
+void SplitEigenvaluesInto(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& eigenvalues, EigenSplit* s) {
+  thread_local std::vector<char> used;
+  used.assign(static_cast<std::size_t>(eigenvalues.size()), 0);
+  s->specified.clear();
+  s->unspecified.clear();
   if (targets.size() > 0) {
-    s.specified = MatchEigenvalues(targets, eigenvalues);
-    for (int i : s.specified) used[static_cast<std::size_t>(i)] = 1;
+    MatchEigenvaluesInto(targets, eigenvalues, &s->specified);
+    for (int i : s->specified) used[static_cast<std::size_t>(i)] = 1;
   }
   for (Eigen::Index i = 0; i < eigenvalues.size(); ++i)
-    if (!used[static_cast<std::size_t>(i)]) s.unspecified.push_back(static_cast<int>(i));
-  std::stable_sort(s.unspecified.begin(), s.unspecified.end(),
-                   [&](int a, int b) { return eigenvalues(a).real() > eigenvalues(b).real(); });
-  return s;
+    if (!used[static_cast<std::size_t>(i)]) s->unspecified.push_back(static_cast<int>(i));
+  // Descending real part, ties in index order: a stable insertion sort (std::stable_sort's
+  // order for these few entries, without its temporary buffer).
+  std::vector<int>& u = s->unspecified;
+  for (std::size_t k = 1; k < u.size(); ++k) {
+    const int key = u[k];
+    std::size_t j = k;
+    while (j > 0 && eigenvalues(key).real() > eigenvalues(u[j - 1]).real()) {
+      u[j] = u[j - 1];
+      --j;
+    }
+    u[j] = key;
+  }
 }
 
 }  // namespace modeshaper::optimize::internal

@@ -15,6 +15,9 @@ struct TargetMatrices {
 TargetMatrices Targets(const OptimizeProblem& p);
 
 Eigen::MatrixXcd Residual(const Eigen::MatrixXd& a, const Eigen::MatrixXcd& x, const Eigen::VectorXcd& lambda);
+// The same residual into *r, reusing its storage and per-thread scratch (no allocation once
+// the sizes are warm; same arithmetic, so the same bits).
+void ResidualInto(const Eigen::MatrixXd& a, const Eigen::MatrixXcd& x, const Eigen::VectorXcd& lambda, Eigen::MatrixXcd* r);
 double MatrixNorm(const Eigen::MatrixXcd& r, Norm norm);
 // For f = norm(R)^2 / 2: G with df = Re sum conj(G) .* dR (Frobenius: R; 2: sigma u v^H).
 Eigen::MatrixXcd HalfSquareGradient(const Eigen::MatrixXcd& r, Norm norm);
@@ -28,5 +31,8 @@ struct EigenSplit {
   std::vector<int> unspecified;  // descending real part
 };
 EigenSplit SplitEigenvalues(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& eigenvalues);
+// The same split into *s, reusing its vectors and per-thread scratch for the assignment (the
+// evaluation's path: no allocation once warm).
+void SplitEigenvaluesInto(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& eigenvalues, EigenSplit* s);
 
 }  // namespace modeshaper::optimize::internal
