@@ -92,6 +92,33 @@ TEST(StrictFormulation, ObjectiveAloneMatchesEvaluate) {
   EXPECT_DOUBLE_EQ(f, p.f);
 }
 
+// The last derivative evaluation is reused at the same x (the polish starts from the point a
+// gradient backend stopped at): the same point as a fresh evaluation, never another Nlp's.
+TEST(StrictFormulation, ReusedDerivativePointEqualsAFreshEvaluation) {
+  OptimizeSpec s = Read(PendulumSpec());
+  internal::DesignNlp nlp(s.problem, "/spec");
+  const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 2, 0));
+  const Eigen::VectorXd y = nlp.FromParameters(RandomStart(s.problem, 2, 1));
+  NlpPoint fresh, other, again, reused;
+  ASSERT_TRUE(nlp.Evaluate(x, true, &fresh));
+  EXPECT_TRUE(nlp.HasDerivativePoint(x));
+  ASSERT_TRUE(nlp.Evaluate(y, true, &other));
+  EXPECT_FALSE(nlp.HasDerivativePoint(x));
+  EXPECT_NE(other.f, fresh.f);
+  ASSERT_TRUE(nlp.Evaluate(x, true, &again));  // evaluated anew
+  ASSERT_TRUE(nlp.HasDerivativePoint(x));
+  ASSERT_TRUE(nlp.Evaluate(x, true, &reused));  // from the cache
+  for (const NlpPoint* q : {&again, &reused}) {
+    EXPECT_EQ(q->f, fresh.f);
+    EXPECT_EQ(q->c, fresh.c);
+    EXPECT_EQ(q->grad, fresh.grad);
+    EXPECT_EQ(q->jac, fresh.jac);
+    EXPECT_EQ(q->hessian, fresh.hessian);
+  }
+  const internal::DesignNlp twin(s.problem, "/spec");  // same problem, another Nlp
+  EXPECT_FALSE(twin.HasDerivativePoint(x));
+}
+
 TEST(StrictFormulation, HasOneConstraintPerUnspecifiedEigenvalue) {
   OptimizeSpec s = Read(PendulumSpec());
   internal::DesignNlp nlp(s.problem, "/spec");

@@ -29,6 +29,18 @@ struct EvaluateScratch {
 };
 thread_local EvaluateScratch evaluate_scratch;
 
+// The last evaluation with derivatives each thread made, by the DesignNlp's id and x: the
+// polish starts from the point at which a gradient backend (Ipopt) stopped, where that backend
+// already evaluated the derivatives; the same x gives the same point, so reusing it changes
+// nothing but the evaluation count.
+struct DerivativePointCache {
+  std::uint64_t owner = 0;
+  Eigen::VectorXd x;
+  NlpPoint point;
+  bool ok = false;
+};
+thread_local DerivativePointCache derivative_point_cache;
+
 // Per-thread solvers and scratch of the strict evaluation, reused so that an evaluation does
 // not reallocate their storage (compute() overwrites every entry it reads: same results).
 struct StrictScratch {
@@ -221,7 +233,27 @@ bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
   return std::isfinite(*f);
 }
 
+bool DesignNlp::HasDerivativePoint(const Eigen::VectorXd& x) const {
+  const DerivativePointCache& cache = derivative_point_cache;
+  return cache.owner == id_ && cache.x.size() == x.size() && cache.x == x;
+}
+
 bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
+  if (!derivatives) return EvaluatePoint(x, false, out);
+  DerivativePointCache& cache = derivative_point_cache;
+  if (HasDerivativePoint(x)) {
+    *out = cache.point;
+    return cache.ok;
+  }
+  cache.owner = 0;  // (in case the evaluation throws)
+  cache.ok = EvaluatePoint(x, true, &cache.point);
+  cache.x = x;
+  cache.owner = id_;
+  *out = cache.point;
+  return cache.ok;
+}
+
+bool DesignNlp::EvaluatePoint(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
   const int ny = map_.reduced();
   const auto y = x.head(ny);
   EvaluateScratch& s = evaluate_scratch;

@@ -50,6 +50,9 @@ class DesignNlp : public Nlp {
   bool gauss_newton() const override { return problem_.norm == Norm::kFrobenius; }
   // Strict: the residual alone, without the eigen-decomposition the constraints need.
   bool EvaluateObjective(const Eigen::VectorXd& x, double* f) const override;
+  // Whether this thread's last evaluation with derivatives was of this Nlp at x (Evaluate(x,
+  // true) then returns that point without evaluating).
+  bool HasDerivativePoint(const Eigen::VectorXd& x) const;
 
   // Nlp point for a full model parameter vector (relaxed: free eigenstates from A~ itself).
   Eigen::VectorXd FromParameters(const Eigen::VectorXd& full) const;
@@ -58,6 +61,7 @@ class DesignNlp : public Nlp {
   int unspecified() const { return unspecified_; }
 
  private:
+  bool EvaluatePoint(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const;
   int LinearCount() const { return static_cast<int>(map_.dependent().size()); }
   // d f / d y for a gradient in A~ (N x N) via the model's exact d vec(A~)/dp.
   Eigen::VectorXd ChainToReduced(const Eigen::SparseMatrix<double>& jac, const Eigen::MatrixXd& w) const;

@@ -93,13 +93,15 @@ SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures,
 void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* r) {
   if (max_steps <= 0 || !nlp.gauss_newton() || r->x.size() != nlp.variables()) return;
   const auto start = std::chrono::steady_clock::now();
+  const auto* design_nlp = dynamic_cast<const DesignNlp*>(&nlp);
+  // A gradient backend's last derivative evaluation is usually at r->x: then it is reused.
+  const bool reused = design_nlp != nullptr && design_nlp->HasDerivativePoint(r->x);
   NlpPoint p;
   if (!nlp.Evaluate(r->x, true, &p)) return;
-  ++r->evaluations;
+  if (!reused) ++r->evaluations;
   Eigen::VectorXd x = r->x;
   const double h0 = Violation(nlp, x, p.c);
   const int n = nlp.variables();
-  const auto* design_nlp = dynamic_cast<const DesignNlp*>(&nlp);
   const bool objective_first = design_nlp != nullptr && design_nlp->problem().formulation == Formulation::kStrict;
   double mu = 1e-4;
   for (int step = 0; step < 4 * max_steps && r->polish_steps < max_steps; ++step) {
