@@ -133,6 +133,24 @@ INSTANTIATE_TEST_SUITE_P(Backends, FullyActuated,
                                            std::pair{BackendKind::kPatternSearch, 1}),
                          [](const auto& p) { return std::string(ToString(p.param.first)); });
 
+// Strict tight (phi active): the polish stops once a step lowers f by at most round-off; polishing
+// on from where it stopped lowers J by no more than that either.
+TEST(Optimize, PolishStopsOnlyWhereFurtherStepsNoLongerLowerJ) {
+  OptimizeSpec s = Read(PendulumSpec());
+  const internal::DesignNlp nlp(s.problem, "/spec");
+  auto backend = MakeBackend(BackendKind::kIpopt);
+  for (int trial = 0; trial < 3; ++trial) {
+    const TrialResult t = internal::Solve(nlp, *backend, s.solver, RandomStart(s.problem, 1, trial), JobContext());
+    ASSERT_EQ(t.status, SolveStatus::kConverged) << t.solve.raw_status;
+    EXPECT_GT(t.solve.polish_steps, 0);
+    SolverResult more = t.solve;
+    more.polish_steps = 0;
+    internal::Polish(nlp, s.solver.polish_iterations, JobContext(), &more);
+    EXPECT_GE(more.f, t.solve.f * (1 - 1e-11)) << trial;
+    EXPECT_LE(more.violation, t.solve.violation);
+  }
+}
+
 TEST(Optimize, PolishIsOffWithZeroIterations) {
   OptimizeSpec s = Read(PendulumSpec("[1,2,3]", "loose", "strict", "\"cobyla\""));
   s.solver.polish_iterations = 0;

@@ -73,6 +73,11 @@ namespace {
 // f = J^2/2 at or below this is round-off (J <= 1.4e-13): the polish stops there, and a design
 // that feasible is a global minimum of J, whatever stopped the backend.
 constexpr double kRoundOffF = 1e-26;
+// The polish stops after an accepted step that lowered f by at most this fraction of f (J by
+// at most half that, ~1e-13 relative: its last few digits). Where the eigenvalue constraint is
+// active (strict tight), the steps after it only moved J in the 16th digit while the rejected
+// ones that followed, until mu exceeded 1e6, took ~10 of a trial's ~65 evaluations.
+constexpr double kPolishMinDecrease = 1e-12;
 }  // namespace
 
 SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures, double feasibility_tolerance) {
@@ -139,10 +144,12 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
       NlpPoint qd;
       ++r->evaluations;
       if (!nlp.Evaluate(xt, true, &qd)) break;
+      const bool round_off = p.f - q.f <= kPolishMinDecrease * p.f;
       x = xt;
       p = std::move(qd);
       ++r->polish_steps;
       mu = std::max(mu * 0.1, 1e-12);
+      if (round_off) break;  // f no longer falls by more than round-off: the next steps would not move J
     } else {
       mu *= 10;
       if (mu > 1e6) break;

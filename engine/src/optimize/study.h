@@ -8,6 +8,10 @@ namespace modeshaper::optimize::internal {
 TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOptions& options,
                   const Eigen::VectorXd& start, const JobContext& ctx);
 
+// Projected Levenberg-Marquardt polish of r->x on the Gauss-Newton Nlp (at most max_steps
+// accepted steps; stops at round-off J, or once a step lowers f by at most 1e-12 of it).
+void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* r);
+
 // The engine status of a trial, describing the design it returns (docs/kinds/optimize.md,
 // "Statuses"): the backend's status, except that a backend that stopped short (iteration limit,
 // infeasible, diverged, singular) on a design that is feasible (sqrt(violation) <= tolerance)
