@@ -286,6 +286,21 @@ int msb_server_publish_info(msb_server* s, const msb_server_info* in) {
   return s->info_writer->write(&m) ? 0 : -1;
 }
 
+int msb_server_release_job(msb_server* s, const std::uint8_t* job_id) {
+  std::shared_lock<std::shared_mutex> alive(s->entities_mu);
+  if (s->deleted) return -1;
+  // Key-only unregister samples: readers that content-filter on client_id (the SDK's
+  // MODESHAPER_CLIENT_ID filter) let them pass, as the payload holds no client_id.
+  modeshaper::bus::JobStatus status;
+  SetId(&status.job_id(), job_id);
+  modeshaper::bus::JobResult result;
+  SetId(&result.job_id(), job_id);
+  int released = 0;
+  if (s->status_writer->unregister_instance(&status, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) ++released;
+  if (s->result_writer->unregister_instance(&result, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) ++released;
+  return released;
+}
+
 int msb_server_matched_clients(msb_server* s) { return s->matched.load(); }
 
 void msb_server_stop(msb_server* s) {

@@ -93,6 +93,7 @@ mod ffi {
         pub fn msb_server_publish_status(server: *mut Server, status: *const Status) -> c_int;
         pub fn msb_server_publish_result(server: *mut Server, result: *const JobResult) -> c_int;
         pub fn msb_server_publish_info(server: *mut Server, info: *const ServerInfo) -> c_int;
+        pub fn msb_server_release_job(server: *mut Server, job_id: *const u8) -> c_int;
         pub fn msb_server_stop(server: *mut Server);
         pub fn msb_server_free(server: *mut Server);
     }
@@ -305,6 +306,12 @@ impl Bus {
             related: &related.0,
         };
         unsafe { ffi::msb_server_publish_result(self.raw.as_ptr(), &r) == 0 }
+    }
+
+    /// Unregisters the job's status and result instances (see `retention`); how many of the
+    /// two were registered, or -1 once stopped.
+    pub fn release_job(&self, id: &JobId) -> i32 {
+        unsafe { ffi::msb_server_release_job(self.raw.as_ptr(), id.0.as_ptr()) }
     }
 
     pub fn publish_info(&self, info: &ServerInfo) -> bool {

@@ -63,6 +63,13 @@ pub struct Flags {
     /// a job that ends sooner publishes only its final status (0: publish every state at once)
     #[arg(long, env = "MODESHAPERD_STATUS_DELAY_MS")]
     pub status_delay_ms: Option<f64>,
+    /// finished jobs whose status and result instances stay registered on the bus (late
+    /// joiners read them from there; older ones are answered from the store on resubmission)
+    #[arg(long, env = "MODESHAPERD_BUS_RETENTION_JOBS")]
+    pub bus_retention_jobs: Option<u64>,
+    /// longest a finished job stays on the bus, seconds (the count may release it sooner)
+    #[arg(long, env = "MODESHAPERD_BUS_RETENTION_S")]
+    pub bus_retention_s: Option<f64>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -84,6 +91,8 @@ pub struct File {
     pub republish_limit: Option<u64>,
     pub store_synchronous: Option<String>,
     pub status_delay_ms: Option<f64>,
+    pub bus_retention_jobs: Option<u64>,
+    pub bus_retention_s: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,6 +120,8 @@ pub struct Config {
     /// SQLite `synchronous` of the job store: false = NORMAL, true = FULL.
     pub store_full_sync: bool,
     pub status_delay_s: f64,
+    pub bus_retention_jobs: u64,
+    pub bus_retention_s: f64,
 }
 
 pub const DEFAULT_QUEUE_CAPACITY: u32 = 4096;
@@ -121,6 +132,10 @@ pub const DEFAULT_HTTP: &str = "127.0.0.1:9464";
 pub const DEFAULT_SHUTDOWN_GRACE_S: f64 = 10.0;
 pub const DEFAULT_REPUBLISH_LIMIT: u64 = 10_000;
 pub const DEFAULT_STATUS_DELAY_MS: f64 = 5.0;
+/// Well below the state profiles' max_instances (200 000 per writer) minus the jobs in flight.
+pub const DEFAULT_BUS_RETENTION_JOBS: u64 = 50_000;
+pub const MAX_BUS_RETENTION_JOBS: u64 = 150_000;
+pub const DEFAULT_BUS_RETENTION_S: f64 = 3600.0;
 
 fn default_server_id() -> String {
     let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
@@ -212,6 +227,18 @@ impl Config {
         if !(0.0..=60_000.0).contains(&status_delay_ms) {
             return Err(bad("status_delay_ms", status_delay_ms, "must be in 0..=60000"));
         }
+        let bus_retention_jobs = f.bus_retention_jobs.or(file.bus_retention_jobs).unwrap_or(DEFAULT_BUS_RETENTION_JOBS);
+        if !(1..=MAX_BUS_RETENTION_JOBS).contains(&bus_retention_jobs) {
+            return Err(bad(
+                "bus_retention_jobs",
+                bus_retention_jobs,
+                "must be in 1..=150000 (below the state profiles' 200000 instances, minus jobs in flight)",
+            ));
+        }
+        let bus_retention_s = f.bus_retention_s.or(file.bus_retention_s).unwrap_or(DEFAULT_BUS_RETENTION_S);
+        if !(bus_retention_s >= 1.0 && bus_retention_s.is_finite()) {
+            return Err(bad("bus_retention_s", bus_retention_s, "must be >= 1"));
+        }
         Ok(Config {
             server_id,
             domain,
@@ -229,6 +256,8 @@ impl Config {
             republish_limit: f.republish_limit.or(file.republish_limit).unwrap_or(DEFAULT_REPUBLISH_LIMIT),
             store_full_sync,
             status_delay_s: status_delay_ms / 1e3,
+            bus_retention_jobs,
+            bus_retention_s,
         })
     }
 }
@@ -261,6 +290,9 @@ mod tests {
             (Flags { domain: Some(900), ..Flags::default() }, "domain = 900"),
             (Flags { store_synchronous: Some("off".into()), ..Flags::default() }, "store_synchronous = off"),
             (Flags { status_delay_ms: Some(-1.0), ..Flags::default() }, "status_delay_ms = -1"),
+            (Flags { bus_retention_jobs: Some(0), ..Flags::default() }, "bus_retention_jobs = 0"),
+            (Flags { bus_retention_jobs: Some(200_000), ..Flags::default() }, "bus_retention_jobs = 200000"),
+            (Flags { bus_retention_s: Some(0.5), ..Flags::default() }, "bus_retention_s = 0.5"),
         ];
         for (flags, want) in cases {
             let err = Config::resolve(flags, File::default()).unwrap_err();

@@ -7,6 +7,7 @@ pub mod config;
 pub mod http;
 pub mod job;
 pub mod metrics;
+pub mod retention;
 pub mod server;
 pub mod store;
 

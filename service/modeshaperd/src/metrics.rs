@@ -18,6 +18,10 @@ pub struct Metrics {
     pub running: AtomicU64,
     pub received: AtomicU64,
     pub store_hits: AtomicU64,
+    /// Finished jobs whose status/result instances are registered on the bus.
+    pub bus_retained: AtomicU64,
+    /// Finished jobs unregistered from the bus (the retention window moved past them).
+    pub bus_released: AtomicU64,
     finished: [AtomicU64; 5],
     rejected: Mutex<BTreeMap<String, u64>>,
     buckets: [AtomicU64; 17],
@@ -74,6 +78,14 @@ impl Metrics {
         }
         let _ = writeln!(out, "# HELP modeshaperd_store_hits_total Requests answered from the job store without recomputing.");
         let _ = writeln!(out, "# TYPE modeshaperd_store_hits_total counter\nmodeshaperd_store_hits_total {}", self.store_hits.load(Relaxed));
+        gauge(
+            &mut out,
+            "modeshaperd_bus_retained_jobs",
+            "Finished jobs whose status and result are kept on the bus (bus_retention_jobs, bus_retention_s).",
+            self.bus_retained.load(Relaxed),
+        );
+        let _ = writeln!(out, "# HELP modeshaperd_bus_released_total Finished jobs unregistered from the bus (answered from the store if resubmitted).");
+        let _ = writeln!(out, "# TYPE modeshaperd_bus_released_total counter\nmodeshaperd_bus_released_total {}", self.bus_released.load(Relaxed));
         let name = "modeshaperd_job_latency_seconds";
         let _ = writeln!(out, "# HELP {name} Request arrival to reply, queueing and the job store included.\n# TYPE {name} histogram");
         for (i, bound) in BUCKETS.iter().enumerate() {

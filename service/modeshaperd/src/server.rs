@@ -21,6 +21,7 @@ use crate::bus::{Bus, Inbound, Reply, Request, SampleIdentity, ServerInfo, State
 use crate::config::Config;
 use crate::job::{self, JobId};
 use crate::metrics::Metrics;
+use crate::retention::{self, Retention};
 use crate::store::{Admission, NewJob, Recovery, Store, StoredJob};
 
 /// Why a job's cancel token was raised.
@@ -108,7 +109,12 @@ pub struct Shared {
     rt: tokio::runtime::Handle,
     accepting: AtomicBool,
     info_dirty: AtomicBool,
+    /// Finished jobs kept on the bus; held while a release unregisters (see `retention`).
+    retention: Mutex<Retention>,
 }
+
+/// Most jobs unregistered per release call (bounds how long publishes wait for the lock).
+const RELEASE_BATCH: usize = 256;
 
 fn engine_kinds() -> Vec<String> {
     let parsed: serde_json::Value = serde_json::from_str(&modeshaper_engine::job_kinds()).unwrap_or_default();
@@ -158,9 +164,35 @@ impl Shared {
         });
     }
 
+    /// Called before a job's final status and result are written: the job enters (or moves to
+    /// the back of) the bus retention window.
+    fn retain(&self, id: &JobId) {
+        let mut r = self.retention.lock().unwrap();
+        r.note(*id, Instant::now());
+        self.metrics.bus_retained.store(r.len() as u64, Relaxed);
+    }
+
+    /// Unregisters the status and result instances of the finished jobs the retention window
+    /// has moved past (at most RELEASE_BATCH per call).
+    fn release_expired(&self) {
+        let mut r = self.retention.lock().unwrap();
+        if r.is_empty() {
+            return;
+        }
+        let expired = r.expired(Instant::now(), RELEASE_BATCH);
+        for id in &expired {
+            if self.bus.release_job(id) < 0 {
+                break; // the bus is stopped
+            }
+        }
+        self.metrics.bus_released.fetch_add(expired.len() as u64, Relaxed);
+        self.metrics.bus_retained.store(r.len() as u64, Relaxed);
+    }
+
     fn reject(&self, req: &Request, reply: Reply) {
         tracing::debug!(job = %req.job_id, client = %req.client_id, code = %reply.error_code, path = %reply.error_path, "rejected");
         self.metrics.rejected(&reply.error_code);
+        self.retain(&req.job_id);
         self.bus.publish_status(&req.job_id, &req.client_id, State::Rejected, 0.0, "", &reply.error_message);
         self.bus.publish_result(&req.job_id, &req.client_id, &reply, false, req.identity);
     }
@@ -181,6 +213,7 @@ impl Shared {
         let Some(reply) = &job.reply else { return };
         self.metrics.store_hits.fetch_add(1, Relaxed);
         tracing::debug!(job = %req.job_id, "answered from the job store");
+        self.retain(&req.job_id);
         self.bus.publish_status(&req.job_id, &req.client_id, reply.state, 1.0, "", &reply.error_message);
         self.bus.publish_result(&req.job_id, &req.client_id, reply, true, req.identity);
     }
@@ -369,6 +402,7 @@ fn publisher_loop(shared: Arc<Shared>) {
             replies.drain(..).collect()
         };
         for c in batch {
+            shared.retain(&c.id);
             shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
             shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
             shared.metrics.finished(c.reply.state);
@@ -462,6 +496,7 @@ async fn status_ticker(shared: Arc<Shared>) {
     let delay = Duration::from_secs_f64(delay);
     loop {
         tick.tick().await;
+        shared.release_expired();
         let active = shared.active.lock().unwrap();
         if active.is_empty() {
             continue;
@@ -503,6 +538,7 @@ fn recover(shared: &Arc<Shared>, recovery: Recovery) {
     tokio::task::spawn_blocking(move || {
         for job in recovery.finished.iter().rev() {
             if let Some(reply) = &job.reply {
+                s.retain(&job.job_id);
                 s.bus.publish_result(&job.job_id, &job.client_id, reply, true, SampleIdentity::NONE);
                 s.bus.publish_status(&job.job_id, &job.client_id, reply.state, 1.0, "", &reply.error_message);
             }
@@ -582,6 +618,7 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         None => None,
     };
     let kinds = engine_kinds();
+    let retention = Retention::new(cfg.bus_retention_jobs as usize, Duration::from_secs_f64(cfg.bus_retention_s), retention::HOLD);
     let shared = Arc::new(Shared {
         kinds_csv: kinds.join(","),
         kinds: kinds.into_iter().collect(),
@@ -595,6 +632,7 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         rt: tokio::runtime::Handle::current(),
         accepting: AtomicBool::new(true),
         info_dirty: AtomicBool::new(true),
+        retention: Mutex::new(retention),
     });
     tracing::info!(
         server_id = %shared.cfg.server_id,

@@ -103,6 +103,13 @@ int msb_server_publish_status(msb_server* server, const msb_status* status);
 int msb_server_publish_result(msb_server* server, const msb_result* result);
 int msb_server_publish_info(msb_server* server, const msb_server_info* info);
 
+/* Unregisters the status and result instances of job_id (16 bytes), so that the writers give
+ * their instance entries back once every reader has acknowledged the unregister (KEEP_LAST 1:
+ * the unregister replaces the kept sample at once). A later publish registers them again.
+ * Returns how many of the two instances were registered and are now unregistered (0..2),
+ * -1 after msb_server_stop. */
+int msb_server_release_job(msb_server* server, const uint8_t* job_id);
+
 /* Number of job-request readers/writers matched so far (diagnostics). */
 int msb_server_matched_clients(msb_server* server);
 
