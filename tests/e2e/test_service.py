@@ -188,6 +188,42 @@ def test_late_joining_client_still_gets_its_result(env):
     assert json.loads(r.stdout)["status"] == "ok"
 
 
+def test_bus_retention_releases_old_jobs_and_the_store_still_answers_them(env):
+    # A window of 5 finished jobs: the older ones are unregistered from the bus (their DDS
+    # instances freed), a late joiner reads only the window, and a resubmission of an older id
+    # is answered from the store (republished, registered again), not recomputed.
+    srv = env.server("s1", bus_retention_jobs=5)
+    path = env.write("job.json", small_job())
+    ids = [f"{0x40 + i:02x}" * 16 for i in range(8)]
+    first = {}
+    for job_id in ids:
+        rc, doc, err = submit(env, path, "--id", job_id)
+        assert rc == 0, err
+        first[job_id] = doc
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 3, 30, "3 jobs released from the bus")
+    assert metric(srv.http, "modeshaperd_bus_retained_jobs") == 5
+    # Inside the window: a new client reads the durable result from the bus alone.
+    r = env.cli("status", ids[-1], "--wait", "30", "--compact")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == first[ids[-1]]
+    # Outside it: nothing on the bus (a kept sample would arrive within milliseconds of matching).
+    r = env.cli("status", ids[0], "--wait", "3", "--compact")
+    assert r.returncode != 0 and "no server knows job" in r.stderr, (r.returncode, r.stdout, r.stderr)
+    # Resubmitted: the stored result, not recomputed, and on the bus again.
+    rc, doc, err = submit(env, path, "--id", ids[0])
+    assert rc == 0 and doc == first[ids[0]], (rc, doc, err)
+    assert metric(srv.http, "modeshaperd_store_hits_total") == 1
+    assert metric(srv.http, 'modeshaperd_jobs_total{state="succeeded"}') == 8  # each computed once
+    r = env.cli("status", ids[0], "--wait", "30", "--compact")
+    assert r.returncode == 0 and json.loads(r.stdout) == first[ids[0]], (r.returncode, r.stdout, r.stderr)
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 4, 30, "the window to move past one more job")
+    # The server stays healthy and runs new jobs.
+    assert json.loads(http_get(srv.http, "/healthz"))["status"] == "serving"
+    rc, doc, err = submit(env, path, "--id", "4f" * 16)
+    assert rc == 0 and doc["status"] == "ok", err
+    assert srv.poll() is None
+
+
 def test_cancel_of_a_running_job(env):
     srv = env.server("s1")
     job_id = "44" * 16
