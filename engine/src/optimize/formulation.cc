@@ -51,6 +51,7 @@ struct StrictScratch {
   Eigen::VectorXd wv, g_full, g_design;  // ChainToReduced
   Eigen::MatrixXd gn_dt, gn_re, gn_im;    // GaussNewtonInY
   Eigen::VectorXd gn_rr, gn_ii;
+  std::vector<char> gn_twin;
 };
 thread_local StrictScratch strict_scratch;
 
@@ -142,6 +143,7 @@ Eigen::VectorXd DesignNlp::ChainToReduced(const Eigen::SparseMatrix<double>& jac
   g_full.noalias() = jac.transpose() * wv;
   g_design.resize(static_cast<Eigen::Index>(problem_.design.size()));
   for (std::size_t k = 0; k < problem_.design.size(); ++k) g_design(static_cast<Eigen::Index>(k)) = g_full(problem_.design[k]);
+  if (map_.identity()) return g_design;  // T = I: the product only added zeros
   return map_.t().transpose() * g_design;
 }
 
@@ -154,6 +156,7 @@ Eigen::MatrixXd DesignNlp::ReducedJacobian(const Eigen::SparseMatrix<double>& ja
       const int c = column[static_cast<std::size_t>(it.col())];
       if (c >= 0) jd(it.row(), c) += it.value();
     }
+  if (map_.identity()) return jd;  // T = I (no equalities): a 36 x 24 x 24 product for nothing
   return jd * map_.t();
 }
 
@@ -177,10 +180,18 @@ Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eige
   im.resize(ny, m);
   rr.resize(ny);
   ii.resize(ny);
+  // A column that is the exact conjugate of the one before it (a target and its conjugate)
+  // has the same Re rows and negated Im rows, so the same products: they are computed once and
+  // added twice, in the order the two columns added them.
+  std::vector<char>& twin = sc.gn_twin;  // twin[c]: column c is conj(column c - 1)
+  twin.assign(static_cast<std::size_t>(m), 0);
+  for (Eigen::Index c = 1; c < m; ++c)
+    twin[static_cast<std::size_t>(c)] = !twin[static_cast<std::size_t>(c - 1)] && xs.col(c) == xs.col(c - 1).conjugate();
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(ny, ny);
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index k = 0; k < n; ++k) dt.col(k) = day.row(i * n + k).transpose();
     for (Eigen::Index c = 0; c < m; ++c) {
+      if (twin[static_cast<std::size_t>(c)]) continue;
       double* __restrict r = re.col(c).data();
       double* __restrict q = im.col(c).data();
       for (Eigen::Index b = 0; b < ny; ++b) r[b] = q[b] = 0;
@@ -201,6 +212,17 @@ Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eige
         const double* __restrict r = re.col(c).data();
         const double* __restrict q = im.col(c).data();
         const double rb = r[b], qb = q[b];
+        if (c + 1 < m && twin[static_cast<std::size_t>(c + 1)]) {
+          for (Eigen::Index a = b; a < ny; ++a) {
+            const double tr = r[a] * rb, ti = q[a] * qb;
+            pr[a] += tr;
+            pr[a] += tr;
+            pi[a] += ti;
+            pi[a] += ti;
+          }
+          ++c;  // its twin's terms are added
+          continue;
+        }
         for (Eigen::Index a = b; a < ny; ++a) {
           pr[a] += r[a] * rb;
           pi[a] += q[a] * qb;

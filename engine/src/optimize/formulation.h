@@ -23,6 +23,8 @@ class DesignMap {
   Eigen::VectorXd Design(const Eigen::VectorXd& y) const { return d0_ + t_ * y; }
   const Eigen::MatrixXd& t() const { return t_; }
   const Eigen::VectorXd& d0() const { return d0_; }
+  // No equalities: T is the identity and d0 = 0 (the chain rule through T can be skipped).
+  bool identity() const { return dependent_.empty(); }
   Eigen::VectorXd Reduce(const Eigen::VectorXd& design) const;  // the independent entries
 
  private:
