@@ -140,6 +140,56 @@ TEST(RelaxedFormulation, StartsItsFreeEigenstatesFromTheModel) {
   EXPECT_TRUE(((x.array() >= nlp.lower().array()) && (x.array() <= nlp.upper().array())).all());
 }
 
+Json IndependentRelaxedSpec(const std::string& actuated, double eps) {
+  Json spec = PendulumSpec(actuated, "tight", "relaxed");
+  spec["relaxed"] = {{"independence", eps}};
+  return spec;
+}
+
+TEST(RelaxedFormulation, IndependenceConstraintDerivativesMatchCentralDifferences) {
+  for (const std::string actuated : {"[1,2]", "[1,2,3]"}) {
+    OptimizeSpec s = Read(IndependentRelaxedSpec(actuated, 0.01));
+    internal::DesignNlp nlp(s.problem, "/spec");
+    ASSERT_EQ(nlp.constraints(), 1);
+    ASSERT_EQ(nlp.independence_row(), 0);
+    for (int trial = 0; trial < 3; ++trial) {
+      const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 7, trial));
+      NlpPoint p;
+      ASSERT_TRUE(nlp.Evaluate(x, false, &p));
+      EXPECT_LE(p.c(0), 1e-12);  // Hadamard: det of a unit-diagonal Gram <= 1
+      EXPECT_GT(p.c(0), -50.0) << "a complex pair starts from Re v and Im v, not Re v twice";
+      ExpectDerivativesMatch(nlp, x, 2e-5);
+    }
+  }
+}
+
+TEST(RelaxedFormulation, IndependenceConstraintRejectsDuplicatedFreeColumns) {
+  OptimizeSpec s = Read(IndependentRelaxedSpec("[1,2]", 0.01));
+  internal::DesignNlp nlp(s.problem, "/spec");
+  const int ny = nlp.variables() - 4 * (1 + 6);
+  const Eigen::VectorXd x = nlp.FromParameters(RandomStart(s.problem, 1, 0));
+  NlpPoint p;
+  ASSERT_TRUE(nlp.Evaluate(x, false, &p));
+  ASSERT_GE(p.c(0), nlp.constraint_lower()(0));  // a feasible start
+  // Free column 2 collapsed onto free column 1 (the same lambda too): the degenerate relaxed
+  // solution, in which both residual columns can vanish together.
+  Eigen::VectorXd dup = x;
+  dup(ny + 1) = dup(ny);
+  dup.segment(ny + 4 + 6, 6) = dup.segment(ny + 4, 6);
+  ASSERT_TRUE(nlp.Evaluate(dup, false, &p));
+  EXPECT_LT(p.c(0), -100.0);
+  // Nearly collapsed: still far below log(0.01), i.e. infeasible, and the derivatives exist.
+  dup(ny + 4 + 6) += 1e-3;
+  ASSERT_TRUE(nlp.Evaluate(dup, true, &p));
+  EXPECT_LT(p.c(0), std::log(0.01) - 5);
+  EXPECT_GT(p.jac.row(0).norm(), 0);
+  // Off (the thesis' eq. 92): no constraint, the duplicate is admissible.
+  OptimizeSpec off = Read(PendulumSpec("[1,2]", "tight", "relaxed"));
+  internal::DesignNlp nlp_off(off.problem, "/spec");
+  EXPECT_EQ(nlp_off.constraints(), 0);
+  EXPECT_EQ(nlp_off.independence_row(), -1);
+}
+
 TEST(DesignMap, EliminatesAffineEqualities) {
   // a21 + a22 = -5 ties the two free entries: one reduced variable, one linear constraint.
   Json spec = Json::parse(R"({"model": {"type": "affine", "a0": {"rows": 2, "cols": 2, "data": [0, 1, 0, 0]},

@@ -72,6 +72,21 @@ TEST(OptimizeKind, RejectsUnknownFields) {
   ExpectError(s, "invalid_spec", "/spec/backend/pol");
 }
 
+TEST(OptimizeKind, RejectsARelaxedIndependenceOutsideZeroToOne) {
+  for (const Json& bad : {Json(-0.1), Json(1.0), Json(2.0), Json("small")}) {
+    Json s = PendulumSpec("[1,2]", "tight", "relaxed");
+    s["relaxed"] = {{"independence", bad}};
+    ExpectError(s, "invalid_spec", "/spec/relaxed/independence");
+  }
+}
+
+TEST(OptimizeKind, ReadsTheRelaxedIndependence) {
+  Json s = PendulumSpec("[1,2]", "tight", "relaxed");
+  EXPECT_EQ(optimize::testing::Read(s).problem.relaxed_independence, 0.0);  // off: eq. 92 as written
+  s["relaxed"] = {{"independence", 0.01}};
+  EXPECT_EQ(optimize::testing::Read(s).problem.relaxed_independence, 0.01);
+}
+
 TEST(OptimizeKind, ReadsThePatternSearchStallRule) {
   const optimize::OptimizeSpec on = optimize::testing::Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")"));
   EXPECT_EQ(on.solver.pattern.stall_iterations, 50);

@@ -62,6 +62,7 @@ std::uint64_t NextNlpId() {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinVectorNorm = 1e-8;  // relaxed: a free eigenvector must not vanish
+constexpr double kSingularLogDet = -1e3;  // relaxed independence: log det of a singular Gram
 
 double Width(const VariableBound& b) {
   if (std::isfinite(b.lower) && std::isfinite(b.upper) && b.upper > b.lower) return b.upper - b.lower;
@@ -97,15 +98,23 @@ DesignNlp::DesignNlp(const OptimizeProblem& p, const std::string& path)
   }
   const int nlin = LinearCount();
   const int neig = p.formulation == Formulation::kStrict ? unspecified_ : 0;
-  c_lower_.resize(nlin + neig);
-  c_upper_.resize(nlin + neig);
+  const int nind = p.formulation == Formulation::kRelaxed && p.relaxed_independence > 0 && unspecified_ > 0 ? 1 : 0;
+  c_lower_.resize(nlin + neig + nind);
+  c_upper_.resize(nlin + neig + nind);
   for (int k = 0; k < nlin; ++k) {
     const VariableBound& b = p.bounds[static_cast<std::size_t>(map_.dependent()[static_cast<std::size_t>(k)])];
     c_lower_(k) = b.lower;
     c_upper_(k) = b.upper;
   }
-  c_lower_.tail(neig).setConstant(-kInf);
-  c_upper_.tail(neig).setConstant(p.phi);  // eq. 89
+  c_lower_.segment(nlin, neig).setConstant(-kInf);
+  c_upper_.segment(nlin, neig).setConstant(p.phi);  // eq. 89
+  if (nind > 0) {
+    independence_row_ = nlin + neig;
+    c_lower_(independence_row_) = std::log(p.relaxed_independence);
+    c_upper_(independence_row_) = kInf;
+    unit_targets_ = targets_.x;
+    for (Eigen::Index c = 0; c < unit_targets_.cols(); ++c) unit_targets_.col(c).normalize();
+  }
 }
 
 Eigen::VectorXd DesignNlp::ToParameters(const Eigen::VectorXd& x) const {
@@ -125,6 +134,10 @@ Eigen::VectorXd DesignNlp::FromParameters(const Eigen::VectorXd& full) const {
     const int i = split.unspecified[static_cast<std::size_t>(k)];
     x(ny + k) = std::clamp(es.eigenvalues()(i).real(), problem_.relaxed_eigenvalue_lower, problem_.phi);
     Eigen::VectorXd v = es.eigenvectors().col(i).real();
+    // With the independence constraint a complex pair's two free columns start from Re v and
+    // Im v (the same real invariant subspace): Re v twice would start them exactly dependent.
+    // Without it (eq. 92 as the thesis has it) both take Re v, as before.
+    if (independence_row_ >= 0 && es.eigenvalues()(i).imag() < 0) v = es.eigenvectors().col(i).imag();
     if (v.norm() < 1e-6 * es.eigenvectors().col(i).norm()) v = es.eigenvectors().col(i).imag();
     if (!(v.norm() > 0) || !v.allFinite()) v = Eigen::VectorXd::Unit(n, k % n);
     x.segment(ny + unspecified_ + k * n, n) = v / v.cwiseAbs().maxCoeff();
@@ -387,7 +400,36 @@ bool DesignNlp::EvaluateRelaxed(const Eigen::VectorXd& x, const Eigen::MatrixXd&
   const Eigen::MatrixXcd r = Residual(a, xs, ls);  // eq. 91, all eigenstates
   const double j = MatrixNorm(r, problem_.norm);
   out->f = 0.5 * j * j;
+  // Independence of the eigenvector columns: G = X^H X (unit diagonal, det G in (0, 1]),
+  // c = log det G, dc = 2 Re tr(G^-1 X^H dX); only the free columns move.
+  Eigen::MatrixXcd ginv_xh;  // G^-1 X^H, for the derivatives
+  if (independence_row_ >= 0) {
+    Eigen::MatrixXcd xu(n, m + unspecified_);
+    xu.leftCols(m) = unit_targets_;
+    xu.rightCols(unspecified_) = xs.rightCols(unspecified_);
+    const Eigen::MatrixXcd gram = xu.adjoint() * xu;
+    const Eigen::LLT<Eigen::MatrixXcd> llt(gram);
+    double logdet = 0;
+    bool pd = llt.info() == Eigen::Success;
+    for (Eigen::Index c = 0; pd && c < gram.rows(); ++c) {
+      const double l = llt.matrixLLT()(c, c).real();
+      pd = l > 0 && std::isfinite(l);
+      if (pd) logdet += 2 * std::log(l);
+    }
+    // Numerically singular (columns exactly dependent): a finite, far violated value for the
+    // derivative-free backends' barriers; no derivatives there.
+    if (!pd && derivatives) return false;
+    out->c(independence_row_) = pd ? std::max(logdet, kSingularLogDet) : kSingularLogDet;
+    if (derivatives) ginv_xh = llt.solve(xu.adjoint());
+  }
   if (!derivatives) return true;
+  if (independence_row_ >= 0) {
+    for (int k = 0; k < unspecified_; ++k) {
+      const Eigen::VectorXd vt = xs.col(m + k).real();
+      const Eigen::VectorXd gv = 2 * ginv_xh.row(m + k).real().transpose();  // dc / d(v / |v|)
+      out->jac.row(independence_row_).segment(ny + unspecified_ + k * n, n) = ((gv - vt * vt.dot(gv)) / norms(k)).transpose();
+    }
+  }
   const Eigen::MatrixXcd g = HalfSquareGradient(r, problem_.norm);
   out->grad.head(ny) = ChainToReduced(jacobian, GradientInA(g, xs));
   if (gauss_newton()) {

@@ -34,7 +34,9 @@ class DesignMap {
 };
 
 // Variables [y] (strict) or [y, lambda_K, v_K] (relaxed); constraints: dependent-variable
-// bounds (linear), then for strict the unspecified real parts by descending order.
+// bounds (linear), then for strict the unspecified real parts by descending order, for relaxed
+// with relaxed_independence > 0 one more: log det(X^H X) >= log(independence) over the unit
+// eigenvector columns X = [targets, free v_K].
 class DesignNlp : public Nlp {
  public:
   DesignNlp(const OptimizeProblem& p, const std::string& path);
@@ -61,6 +63,8 @@ class DesignNlp : public Nlp {
   Eigen::VectorXd ToParameters(const Eigen::VectorXd& x) const;
   const OptimizeProblem& problem() const { return problem_; }
   int unspecified() const { return unspecified_; }
+  // Index of the relaxed independence constraint, -1 without it.
+  int independence_row() const { return independence_row_; }
 
  private:
   bool EvaluatePoint(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const;
@@ -84,6 +88,8 @@ class DesignNlp : public Nlp {
   DesignMap map_;
   TargetMatrices targets_;
   int unspecified_ = 0;
+  int independence_row_ = -1;
+  Eigen::MatrixXcd unit_targets_;  // relaxed independence: the target columns normalised
   Eigen::VectorXd lower_, upper_, c_lower_, c_upper_, scale_;
   std::uint64_t id_;  // keys the per-thread closed-loop cache (formulation.cc)
 };

@@ -327,8 +327,9 @@ OptimizeSpec ReadOptimizeSpec(const Reader& spec) {
   else spec.At("norm").Fail("unknown norm '" + norm + "' (known: frobenius, one, infinity, two)");
   p.phi_tolerance = spec.Number("phi_tolerance", p.phi_tolerance);
   if (auto r = spec.Find("relaxed")) {
-    r->OnlyKeys({"eigenvalue_lower"});
+    r->OnlyKeys({"eigenvalue_lower", "independence"});
     p.relaxed_eigenvalue_lower = r->Number("eigenvalue_lower", p.relaxed_eigenvalue_lower);
+    p.relaxed_independence = r->Number("independence", p.relaxed_independence);
   }
   ReadBounds(spec, *p.model, &p);
   CheckProblem(p, spec.path());

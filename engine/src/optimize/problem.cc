@@ -80,6 +80,10 @@ void CheckProblem(const OptimizeProblem& p, const std::string& path) {
     throw JobError(ErrorCode::kInvalidSpec, path + "/relaxed/eigenvalue_lower",
                    "/relaxed/eigenvalue_lower = " + Num(p.relaxed_eigenvalue_lower) + ": must be below phi");
   }
+  if (!(p.relaxed_independence >= 0 && p.relaxed_independence < 1)) {
+    throw JobError(ErrorCode::kInvalidSpec, path + "/relaxed/independence",
+                   "/relaxed/independence = " + Num(p.relaxed_independence) + ": must be in [0, 1) (0 = off)");
+  }
   if (!(p.phi_tolerance >= 0)) throw JobError(ErrorCode::kInvalidSpec, path + "/phi_tolerance", "/phi_tolerance must be >= 0");
 }
 

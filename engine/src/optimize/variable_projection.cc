@@ -80,7 +80,7 @@ class FreeEigenvectorProjection : public VariableProjection {
 std::unique_ptr<VariableProjection> MakeVariableProjection(const Nlp& nlp) {
   const auto* d = dynamic_cast<const DesignNlp*>(&nlp);
   if (d == nullptr || d->problem().formulation != Formulation::kRelaxed || d->problem().norm != Norm::kFrobenius ||
-      d->unspecified() == 0)
+      d->unspecified() == 0 || d->independence_row() >= 0)  // the independence constraint involves v_K
     return nullptr;
   return std::make_unique<FreeEigenvectorProjection>(*d);
 }

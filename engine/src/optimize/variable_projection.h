@@ -30,7 +30,8 @@ class VariableProjection {
 // nullptr when the Nlp offers none. The relaxed formulation (eq. 92) in the Frobenius norm has
 // one: each free eigenvector v_k enters f only through |(A~ - lambda_k I) v_k / |v_k||^2 (its
 // own residual column; no constraint involves it), minimised by the right singular vector of
-// A~ - lambda_k I for its smallest singular value.
+// A~ - lambda_k I for its smallest singular value. Not with relaxed.independence > 0: that
+// constraint involves every v_k (and the minimisers of equal lambda_k coincide).
 std::unique_ptr<VariableProjection> MakeVariableProjection(const Nlp& nlp);
 
 }  // namespace modeshaper::optimize::internal

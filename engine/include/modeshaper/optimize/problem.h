@@ -52,6 +52,9 @@ struct OptimizeProblem {
   Norm norm = Norm::kFrobenius;
   double phi_tolerance = 1e-6;          // phi counts as met when max Re lambda_k <= phi + this
   double relaxed_eigenvalue_lower = -10;  // eq. 92: box for the free real eigenvalues
+  // Relaxed: log det(X^H X) >= log(this) over all eigenvector columns (targets and free ones,
+  // each normalised), so the free columns cannot collapse onto one eigenvector; 0 = off (eq. 92).
+  double relaxed_independence = 0;
 };
 
 // Checks the problem's internal consistency (sizes, finite phi, bounds) and throws JobError
