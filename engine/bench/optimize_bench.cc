@@ -3,7 +3,8 @@
 // as a counter (baseline seconds per trial / ours). MODESHAPER_OPTIMIZE_BENCH_TRIALS sets the
 // trials per configuration of the study (default 100, the thesis' count).
 // BM_StudyRow/* runs one row with its quality figures as counters and the process CPU time;
-// MODESHAPER_OPTIMIZE_BENCH_STALL="K,tol" overrides the pattern search stall rule there.
+// MODESHAPER_OPTIMIZE_BENCH_STALL="K,tol" overrides the pattern search stall rule there,
+// MODESHAPER_OPTIMIZE_BENCH_INDEPENDENCE=eps sets relaxed.independence.
 // not_converged counts trials whose status is iteration_limit or infeasible; backend_not_converged
 // the same for the backend's status before the polish (the counter's meaning before TrialStatus).
 #include <benchmark/benchmark.h>
@@ -99,12 +100,14 @@ void BM_StudyRow(benchmark::State& state, const std::string& formulation, const 
   if (const char* stall = std::getenv("MODESHAPER_OPTIMIZE_BENCH_STALL")) {
     std::sscanf(stall, "%d,%lf", &s.solver.pattern.stall_iterations, &s.solver.pattern.stall_tolerance);
   }
+  // MODESHAPER_OPTIMIZE_BENCH_INDEPENDENCE=eps sets relaxed.independence (0 = off).
+  if (const char* ind = std::getenv("MODESHAPER_OPTIMIZE_BENCH_INDEPENDENCE")) s.problem.relaxed_independence = std::atof(ind);
   StudyOptions st;
   st.random_trials = trials;
   st.threads = 2;
   auto b = MakeBackend(s.backend);
   StudySummary sum;
-  int not_converged = 0, backend_not_converged = 0;
+  int not_converged = 0, backend_not_converged = 0, phi_not_met = 0;
   auto short_of = [](SolveStatus x) { return x == SolveStatus::kIterationLimit || x == SolveStatus::kInfeasible; };
   for (auto _ : state) {
     const StudyResult r = MonteCarlo(s.problem, *b, s.solver, st, JobContext());
@@ -112,6 +115,7 @@ void BM_StudyRow(benchmark::State& state, const std::string& formulation, const 
     for (const auto& t : r.trials) {
       not_converged += short_of(t.status);  // the trial's status (the returned design)
       backend_not_converged += short_of(t.solve.status);  // the backend's, before the polish
+      phi_not_met += t.status == SolveStatus::kPhiNotMet;
     }
   }
   state.counters["j_median"] = sum.j_median;
@@ -121,6 +125,7 @@ void BM_StudyRow(benchmark::State& state, const std::string& formulation, const 
   state.counters["phi_met"] = sum.phi_met_fraction;
   state.counters["within_1pct"] = sum.within_best_fraction;
   state.counters["not_converged"] = not_converged;
+  state.counters["phi_not_met"] = phi_not_met;
   state.counters["backend_not_converged"] = backend_not_converged;
   state.counters["evals_per_trial"] = static_cast<double>(sum.evaluations) / std::max(1, sum.trials);
 }
