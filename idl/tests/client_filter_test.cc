@@ -55,4 +55,16 @@ TEST(ClientIdFilter, LetsUndecodablePayloadsThrough) {
   EXPECT_TRUE(ClientIdMatches(truncated, sizeof truncated, "c"));
 }
 
+// The server's bus retention unregisters finished jobs' status and result instances; Fast DDS
+// 2.9.1 applies content filters to those key-only samples (eProsima/Fast-DDS#4876): a writer
+// evaluates them on an empty payload, a reader on what arrived (at most the key). They must
+// pass, so that every reader frees its instance entry, and never be read past their end.
+TEST(ClientIdFilter, LetsKeyOnlyUnregisterSamplesThrough) {
+  EXPECT_TRUE(ClientIdMatches(nullptr, 0, "c"));
+  unsigned char key_only[20] = {0, 1, 0, 0};  // header and the 16-byte job id, nothing more
+  for (int i = 4; i < 20; ++i) key_only[i] = static_cast<unsigned char>(0x40 + i);
+  EXPECT_TRUE(ClientIdMatches(key_only, sizeof key_only, "c"));
+  EXPECT_TRUE(ClientIdMatches(key_only, sizeof key_only, ""));
+}
+
 }  // namespace
