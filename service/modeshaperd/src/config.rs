@@ -132,8 +132,10 @@ pub const DEFAULT_HTTP: &str = "127.0.0.1:9464";
 pub const DEFAULT_SHUTDOWN_GRACE_S: f64 = 10.0;
 pub const DEFAULT_REPUBLISH_LIMIT: u64 = 10_000;
 pub const DEFAULT_STATUS_DELAY_MS: f64 = 5.0;
-/// Well below the state profiles' max_instances (200 000 per writer) minus the jobs in flight.
-pub const DEFAULT_BUS_RETENTION_JOBS: u64 = 50_000;
+/// Well below the state profiles' max_instances (200 000 per writer) minus the jobs in flight;
+/// small because each unregister costs Fast DDS 2.9.1 a linear search of the writer history
+/// (one kept sample per retained job; docs/benchmarks.md, "service", bus retention).
+pub const DEFAULT_BUS_RETENTION_JOBS: u64 = 1_000;
 pub const MAX_BUS_RETENTION_JOBS: u64 = 150_000;
 pub const DEFAULT_BUS_RETENTION_S: f64 = 3600.0;
 
