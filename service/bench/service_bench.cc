@@ -9,6 +9,7 @@
 // Usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W]
 //                      [--plant ID --rate HZ --plant-seconds S] [--client-filter on|off]
 //                      [--bare-release-delay-ms MS]  (the bare pair's unregister delay, 1000)
+//                      [--bare-seconds S]  (the bare pair's throughput phase, default --seconds)
 //        service_bench watch PLANT_ID [RATE_HZ [SECONDS]]                (the plant stream only)
 //        service_bench echo                                              (the baseline peer)
 // service/bench/run.sh starts a private server and plant and runs it.
@@ -132,6 +133,10 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
       if (!info.valid_data) continue;
       if (echo) {
         writer->write(&s);
+        std::uint64_t key = 0;
+        std::copy_n(s.job_id().begin(), 8, reinterpret_cast<std::uint8_t*>(&key));
+        std::lock_guard<std::mutex> lock(mu);
+        answered.emplace_back(key, Clock::now());
         continue;
       }
       const auto now = Clock::now();
@@ -146,6 +151,27 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
       answered.emplace_back(key, now);
       ++received;
       cv.notify_all();
+    }
+  }
+  // The echo's pong instances, retained as modeshaperd retains finished jobs on the bus
+  // (service/modeshaperd/src/retention.rs, default window): the newest kBareRetention stay
+  // registered, older ones are unregistered once their pong is 1 s old, by the echo's main
+  // thread. Without it the echo stops at the state profile's 200 000 instances.
+  static constexpr std::size_t kBareRetention = 1000;
+  void ReleasePongs() {
+    std::vector<std::uint64_t> release;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      const auto now = Clock::now();
+      while (answered.size() > kBareRetention && now - answered.front().second >= std::chrono::seconds(1)) {
+        release.push_back(answered.front().first);
+        answered.pop_front();
+      }
+    }
+    for (std::uint64_t k : release) {
+      JobRequest r;
+      std::copy_n(reinterpret_cast<const std::uint8_t*>(&k), 8, r.job_id().begin());
+      if (writer->unregister_instance(&r, fdds::HANDLE_NIL) != ReturnCode::RETCODE_OK) ++unregister_failures;
     }
   }
   void Send(std::uint64_t key, JobRequest& s) {
@@ -194,7 +220,10 @@ int Echo() {
   std::signal(SIGTERM, [](int) { g_stop = true; });
   auto* p = new Pair;  // never deleted: see Leave
   p->Open(true);
-  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    p->ReleasePongs();
+  }
   Leave(0);
 }
 
@@ -352,12 +381,14 @@ int main(int argc, char** argv) {
   std::string server, plant;
   std::size_t count = 2000, inflight = 16;
   double seconds = 5, plant_rate = 1000, plant_seconds = 10;
+  double bare_seconds = -1;  // the bare pair's throughput phase; < 0: as --seconds
   bool client_filter = true;  // the SDK's client_id content filter on statuses and results
   std::chrono::milliseconds bare_release_delay{1000};  // as the SDK's kReleaseDelay; 0: at once
   for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
     if (a[i] == "--server") server = a[i + 1];
     else if (a[i] == "--count") count = std::stoul(a[i + 1]);
     else if (a[i] == "--seconds") seconds = std::stod(a[i + 1]);
+    else if (a[i] == "--bare-seconds") bare_seconds = std::stod(a[i + 1]);
     else if (a[i] == "--inflight") inflight = std::stoul(a[i + 1]);
     else if (a[i] == "--plant") plant = a[i + 1];
     else if (a[i] == "--rate") plant_rate = std::stod(a[i + 1]);
@@ -416,7 +447,7 @@ int main(int argc, char** argv) {
       return static_cast<std::size_t>(p.received.load());
     };
     const double cpu0 = ProcessCpuSeconds();
-    bare = Measure(count, seconds, inflight, start, wait_done, &p.rtt_us);
+    bare = Measure(count, bare_seconds < 0 ? seconds : bare_seconds, inflight, start, wait_done, &p.rtt_us);
     bare_cpu_us_per_pair = bare.completed > 0 ? (ProcessCpuSeconds() - cpu0) * 1e6 / bare.completed : 0;
     // The echo peer goes first, so that the pair's participant is deleted with nobody
     // writing to it (a participant deleted mid-stream has hung here once).
