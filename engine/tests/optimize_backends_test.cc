@@ -151,6 +151,34 @@ TEST(Optimize, PolishStopsOnlyWhereFurtherStepsNoLongerLowerJ) {
   }
 }
 
+// relaxed.independence is an Nlp constraint like the strict eigenvalue one: every backend
+// returns a design that keeps it (log det(X^H X) >= log eps), and Ipopt's meets phi on A~ itself.
+TEST(Optimize, EveryBackendKeepsTheRelaxedIndependenceConstraint) {
+  for (BackendKind k : {BackendKind::kIpopt, BackendKind::kPatternSearch, BackendKind::kCobyla}) {
+    OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", "relaxed"));
+    s.problem.relaxed_independence = 1e-6;
+    s.solver.pattern.max_evaluations = s.solver.cobyla.max_evaluations = 20000;  // (test time)
+    const internal::DesignNlp nlp(s.problem, "/spec");
+    ASSERT_EQ(nlp.independence_row(), 0);
+    auto backend = MakeBackend(k);
+    const TrialResult t = internal::Solve(nlp, *backend, s.solver, RandomStart(s.problem, 1, 0), JobContext());
+    NlpPoint p;
+    ASSERT_TRUE(nlp.Evaluate(t.solve.x, false, &p)) << ToString(k);
+    if (k == BackendKind::kCobyla) {
+      // COBYLA's linear models end a hair outside a curved constraint (log det 5e-5 below
+      // log eps at the full budget, i.e. det within 0.01 % of eps): kept to 1e-3 here.
+      EXPECT_GE(p.c(0), std::log(1e-6) - 1e-3);
+    } else {
+      EXPECT_GE(p.c(0), std::log(1e-6) - s.problem.phi_tolerance) << ToString(k);
+      EXPECT_LE(t.solve.violation, 1e-12) << ToString(k);
+    }
+    if (k == BackendKind::kIpopt) {
+      EXPECT_EQ(t.status, SolveStatus::kConverged) << t.solve.raw_status;
+      EXPECT_TRUE(t.figures.phi_met);
+    }
+  }
+}
+
 TEST(Optimize, PolishIsOffWithZeroIterations) {
   OptimizeSpec s = Read(PendulumSpec("[1,2,3]", "loose", "strict", "\"cobyla\""));
   s.solver.polish_iterations = 0;
