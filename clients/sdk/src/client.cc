@@ -332,10 +332,11 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   void OnResults() {
     bus::JobResult r;
     fdds::SampleInfo info;
-    // take, not read: see Seen. What Lookup needs is kept in `results`. Taking also frees the
-    // reader's instance entry once the server unregisters a finished job (its bus retention:
-    // a key-only sample, valid_data false; DataReaderHistory::check_and_remove_instance), so
-    // the readers' max_instances never fill, however many jobs a process sees.
+    // take, not read: see Seen. What Lookup needs is kept in `results`. The server's bus
+    // retention unregisters finished jobs (key-only samples, valid_data false): the instance
+    // becomes not alive and the reader recycles it at its max_instances, so the readers never
+    // fill (whether the take frees it sooner is not verified; docs/benchmarks.md, "service",
+    // bus retention).
     while (result_reader->take_next_sample(&r, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;
       const JobId id = IdOf(r.job_id());
