@@ -18,6 +18,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <deque>
 #include <iostream>
@@ -133,6 +134,7 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
       if (!info.valid_data) continue;
       if (echo) {
         writer->write(&s);
+        if (echo_retention == 0) continue;
         std::uint64_t key = 0;
         std::copy_n(s.job_id().begin(), 8, reinterpret_cast<std::uint8_t*>(&key));
         std::lock_guard<std::mutex> lock(mu);
@@ -153,17 +155,20 @@ struct Pair : public fdds::DataReaderListener, public fdds::DataWriterListener {
       cv.notify_all();
     }
   }
-  // The echo's pong instances, retained as modeshaperd retains finished jobs on the bus
-  // (service/modeshaperd/src/retention.rs, default window): the newest kBareRetention stay
-  // registered, older ones are unregistered once their pong is 1 s old, by the echo's main
-  // thread. Without it the echo stops at the state profile's 200 000 instances.
-  static constexpr std::size_t kBareRetention = 1000;
+  // Opt-in (MODESHAPER_BENCH_ECHO_RETENTION=N, for runs past the state profile's 200 000
+  // instances): the echo's pong instances retained as modeshaperd retains finished jobs on
+  // the bus (service/modeshaperd/src/retention.rs): the newest N stay registered, older ones
+  // are unregistered once their pong is 1 s old, by the echo's main thread. Off by default:
+  // with it (N = 1000) the bare pair fell from 13-26k to 1.2-1.5k pairs/s and once stalled
+  // (16 requests outstanding) in a 5 s run on this machine (12 Dec 2026), so it is no floor.
+  std::size_t echo_retention = 0;
   void ReleasePongs() {
+    if (echo_retention == 0) return;
     std::vector<std::uint64_t> release;
     {
       std::lock_guard<std::mutex> lock(mu);
       const auto now = Clock::now();
-      while (answered.size() > kBareRetention && now - answered.front().second >= std::chrono::seconds(1)) {
+      while (answered.size() > echo_retention && now - answered.front().second >= std::chrono::seconds(1)) {
         release.push_back(answered.front().first);
         answered.pop_front();
       }
@@ -219,6 +224,7 @@ std::atomic<bool> g_stop{false};
 int Echo() {
   std::signal(SIGTERM, [](int) { g_stop = true; });
   auto* p = new Pair;  // never deleted: see Leave
+  if (const char* n = std::getenv("MODESHAPER_BENCH_ECHO_RETENTION")) p->echo_retention = std::strtoul(n, nullptr, 10);
   p->Open(true);
   while (!g_stop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
