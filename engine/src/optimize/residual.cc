@@ -1,9 +1,7 @@
 #include "optimize/residual.h"
 
 #include <algorithm>
-#include <limits>
 #include <numeric>
-#include <stdexcept>
 
 #include <Eigen/SVD>
 
@@ -66,85 +64,6 @@ Eigen::MatrixXd GradientInA(const Eigen::MatrixXcd& g, const Eigen::MatrixXcd& x
   return (g.conjugate() * x.transpose()).real();
 }
 
-namespace {
-
-// MatchEigenvalues (core/assignment.cc: cost |target - computed|, MinCostAssignment's
-// potentials Hungarian) with its cost matrix and vectors in per-thread scratch: the same
-// operations in the same order, so the same assignment, without its ~10 allocations per call.
-struct AssignmentScratch {
-  Eigen::MatrixXd cost;
-  std::vector<double> u, v, minv;
-  std::vector<int> p, way;
-  std::vector<char> used;
-};
-
-void MatchEigenvaluesInto(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& computed, std::vector<int>* row_to_col) {
-  thread_local AssignmentScratch sc;
-  const int n = static_cast<int>(targets.size());
-  const int m = static_cast<int>(computed.size());
-  sc.cost.resize(n, m);
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < m; ++j) sc.cost(i, j) = std::abs(targets(i) - computed(j));
-  if (n > m) throw std::invalid_argument("MinCostAssignment: more rows than columns");
-  const double inf = std::numeric_limits<double>::infinity();
-  const Eigen::MatrixXd& cost = sc.cost;
-  sc.u.assign(static_cast<std::size_t>(n + 1), 0.0);
-  sc.v.assign(static_cast<std::size_t>(m + 1), 0.0);
-  sc.p.assign(static_cast<std::size_t>(m + 1), 0);
-  sc.way.assign(static_cast<std::size_t>(m + 1), 0);
-  std::vector<double>& u = sc.u;
-  std::vector<double>& v = sc.v;
-  std::vector<double>& minv = sc.minv;
-  std::vector<int>& p = sc.p;
-  std::vector<int>& way = sc.way;
-  std::vector<char>& used = sc.used;
-  for (int i = 1; i <= n; ++i) {
-    p[0] = i;
-    int j0 = 0;
-    minv.assign(static_cast<std::size_t>(m + 1), inf);
-    used.assign(static_cast<std::size_t>(m + 1), 0);
-    do {
-      used[static_cast<std::size_t>(j0)] = 1;
-      const int i0 = p[static_cast<std::size_t>(j0)];
-      double delta = inf;
-      int j1 = 0;
-      for (int j = 1; j <= m; ++j) {
-        const auto uj = static_cast<std::size_t>(j);
-        if (used[uj]) continue;
-        const double cur = cost(i0 - 1, j - 1) - u[static_cast<std::size_t>(i0)] - v[uj];
-        if (cur < minv[uj]) {
-          minv[uj] = cur;
-          way[uj] = j0;
-        }
-        if (minv[uj] < delta) {
-          delta = minv[uj];
-          j1 = j;
-        }
-      }
-      for (int j = 0; j <= m; ++j) {
-        const auto uj = static_cast<std::size_t>(j);
-        if (used[uj]) {
-          u[static_cast<std::size_t>(p[uj])] += delta;
-          v[uj] -= delta;
-        } else {
-          minv[uj] -= delta;
-        }
-      }
-      j0 = j1;
-    } while (p[static_cast<std::size_t>(j0)] != 0);
-    do {
-      const int j1 = way[static_cast<std::size_t>(j0)];
-      p[static_cast<std::size_t>(j0)] = p[static_cast<std::size_t>(j1)];
-      j0 = j1;
-    } while (j0 != 0);
-  }
-  row_to_col->assign(static_cast<std::size_t>(n), -1);
-  for (int j = 1; j <= m; ++j)
-    if (p[static_cast<std::size_t>(j)] != 0) (*row_to_col)[static_cast<std::size_t>(p[static_cast<std::size_t>(j)] - 1)] = j - 1;
-}
-
-}  // namespace
-
 EigenSplit SplitEigenvalues(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& eigenvalues) {
   EigenSplit s;
   SplitEigenvaluesInto(targets, eigenvalues, &s);
@@ -157,7 +76,8 @@ void SplitEigenvaluesInto(const Eigen::VectorXcd& targets, const Eigen::VectorXc
   s->specified.clear();
   s->unspecified.clear();
   if (targets.size() > 0) {
-    MatchEigenvaluesInto(targets, eigenvalues, &s->specified);
+    thread_local AssignmentScratch assignment;
+    MatchEigenvaluesInto(targets, eigenvalues, &assignment, &s->specified);
     for (int i : s->specified) used[static_cast<std::size_t>(i)] = 1;
   }
   for (Eigen::Index i = 0; i < eigenvalues.size(); ++i)
