@@ -258,8 +258,8 @@ bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
     return true;
   }
   EvaluateScratch& s = evaluate_scratch;
-  DesignInto(x.head(map_.reduced()), &s.objective_design);
-  FullParametersInto(s.objective_design, &s.objective_full);
+  map_.DesignInto(x.head(map_.reduced()), &s.objective_design);
+  FullParametersInto(problem_, s.objective_design, &s.objective_full);
   const Eigen::MatrixXd a = problem_.model->ClosedLoop(s.objective_full);
   if (!a.allFinite()) return false;
   ResidualInto(a, targets_.x, targets_.lambda, &s.objective_r);
@@ -296,8 +296,8 @@ bool DesignNlp::EvaluatePoint(const Eigen::VectorXd& x, bool derivatives, NlpPoi
   const Eigen::VectorXd* design = nullptr;
   const Eigen::MatrixXd* a = nullptr;
   if (derivatives) {
-    DesignInto(y, &s.design);
-    FullParametersInto(s.design, &s.full);
+    map_.DesignInto(y, &s.design);
+    FullParametersInto(problem_, s.design, &s.full);
     s.d = problem_.model->Differentiate(s.full);
     design = &s.design;
     a = &s.d.a;
@@ -305,8 +305,8 @@ bool DesignNlp::EvaluatePoint(const Eigen::VectorXd& x, bool derivatives, NlpPoi
     if (!(cache.owner == id_ && cache.y == y)) {
       cache.owner = id_;
       cache.y = y;
-      DesignInto(y, &cache.design);
-      FullParametersInto(cache.design, &s.full);
+      map_.DesignInto(y, &cache.design);
+      FullParametersInto(problem_, cache.design, &s.full);
       cache.a = problem_.model->ClosedLoop(s.full);
     }
     design = &cache.design;
@@ -327,18 +327,6 @@ bool DesignNlp::EvaluatePoint(const Eigen::VectorXd& x, bool derivatives, NlpPoi
                                                                : EvaluateRelaxed(x, *a, s.d.jacobian, derivatives, out);
   return ok && std::isfinite(out->f) && out->c.allFinite() &&
          (!derivatives || (out->grad.allFinite() && out->jac.allFinite() && out->hessian.allFinite()));
-}
-
-void DesignNlp::DesignInto(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* design) const {
-  // map_.Design(y) = d0 + T y, evaluated as T y then + d0 (the same sums: IEEE addition commutes).
-  design->resize(map_.t().rows());
-  design->noalias() = map_.t() * y;
-  *design += map_.d0();
-}
-
-void DesignNlp::FullParametersInto(const Eigen::VectorXd& design, Eigen::VectorXd* full) const {
-  *full = problem_.nominal;  // FullParameters(problem_, design) without a new vector
-  for (std::size_t k = 0; k < problem_.design.size(); ++k) (*full)(problem_.design[k]) = design(static_cast<Eigen::Index>(k));
 }
 
 bool DesignNlp::EvaluateStrict(const Eigen::MatrixXd& a, const Eigen::SparseMatrix<double>& jacobian, bool derivatives,

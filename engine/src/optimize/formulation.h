@@ -21,6 +21,12 @@ class DesignMap {
   const std::vector<int>& independent() const { return independent_; }  // into p.design
   const std::vector<int>& dependent() const { return dependent_; }
   Eigen::VectorXd Design(const Eigen::VectorXd& y) const { return d0_ + t_ * y; }
+  // The same into an existing vector (T y, then + d0: the same sums, IEEE addition commutes).
+  void DesignInto(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* design) const {
+    design->resize(t_.rows());
+    design->noalias() = t_ * y;
+    *design += d0_;
+  }
   const Eigen::MatrixXd& t() const { return t_; }
   const Eigen::VectorXd& d0() const { return d0_; }
   // No equalities: T is the identity and d0 = 0 (the chain rule through T can be skipped).
@@ -80,9 +86,6 @@ class DesignNlp : public Nlp {
                       NlpPoint* out) const;
   bool EvaluateRelaxed(const Eigen::VectorXd& x, const Eigen::MatrixXd& a, const Eigen::SparseMatrix<double>& jacobian,
                        bool derivatives, NlpPoint* out) const;
-  // map_.Design(y) and FullParameters(problem_, design) into existing vectors.
-  void DesignInto(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* design) const;
-  void FullParametersInto(const Eigen::VectorXd& design, Eigen::VectorXd* full) const;
 
   OptimizeProblem problem_;
   DesignMap map_;

@@ -87,9 +87,14 @@ void CheckProblem(const OptimizeProblem& p, const std::string& path) {
   if (!(p.phi_tolerance >= 0)) throw JobError(ErrorCode::kInvalidSpec, path + "/phi_tolerance", "/phi_tolerance must be >= 0");
 }
 
+void FullParametersInto(const OptimizeProblem& p, const Eigen::VectorXd& design_values, Eigen::VectorXd* full) {
+  *full = p.nominal;
+  for (std::size_t k = 0; k < p.design.size(); ++k) (*full)(p.design[k]) = design_values(static_cast<Eigen::Index>(k));
+}
+
 Eigen::VectorXd FullParameters(const OptimizeProblem& p, const Eigen::VectorXd& design_values) {
-  Eigen::VectorXd full = p.nominal;
-  for (std::size_t k = 0; k < p.design.size(); ++k) full(p.design[k]) = design_values(static_cast<Eigen::Index>(k));
+  Eigen::VectorXd full;
+  FullParametersInto(p, design_values, &full);
   return full;
 }
 

@@ -67,6 +67,8 @@ void CheckPhiBelowTargets(const OptimizeProblem& p, const std::string& path);
 
 // The full parameter vector for given design-variable values.
 Eigen::VectorXd FullParameters(const OptimizeProblem& p, const Eigen::VectorXd& design_values);
+// The same into an existing vector (no allocation once `full` has its size).
+void FullParametersInto(const OptimizeProblem& p, const Eigen::VectorXd& design_values, Eigen::VectorXd* full);
 Eigen::VectorXd DesignValues(const OptimizeProblem& p, const Eigen::VectorXd& full);
 
 }  // namespace modeshaper::optimize
