@@ -50,13 +50,14 @@ cat > "$DIR/design.json" <<'EOF'
 EOF
 "$SERVER" --server-id bench --store "$DIR/bench.db" --http off --workers "${BENCH_WORKERS:-2}" \
   --log warn 2>"$DIR/server.log" &
-pids+=($!)
+server_pid=$!
+pids+=($server_pid)
 sleep 1
 echo "machine: $(nproc) CPUs, $(uname -sr), load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 # Request/reply first, with no plant running; then the plant alone (its 1 kHz loop would
 # otherwise compete with the server for the two CPUs and blur both figures).
 rc=0
-"$BENCH" --server bench "$@" > "$DIR/bench.json" || rc=$?
+"$BENCH" --server bench --server-pid "$server_pid" "$@" > "$DIR/bench.json" || rc=$?
 "$PLANT" --plant-id bench-plant --rate 1000 --design "$DIR/design.json" --start \
   --jitter-report "$DIR/plant_jitter.json" 2>"$DIR/plant.log" &
 plant_pid=$!

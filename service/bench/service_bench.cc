@@ -10,6 +10,7 @@
 //                      [--plant ID --rate HZ --plant-seconds S] [--client-filter on|off]
 //                      [--bare-release-delay-ms MS]  (the bare pair's unregister delay, 1000)
 //                      [--bare-seconds S]  (the bare pair's throughput phase, default --seconds)
+//                      [--server-pid PID]  (the server's CPU per job in the throughput phase)
 //        service_bench watch PLANT_ID [RATE_HZ [SECONDS]]                (the plant stream only)
 //        service_bench echo                                              (the baseline peer)
 // service/bench/run.sh starts a private server and plant and runs it.
@@ -20,6 +21,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <iostream>
 #include <map>
@@ -63,6 +65,10 @@ constexpr const char* kPongTopic = "modeshaper_bench/pong";
 struct Stats {
   double p50_us = 0, p99_us = 0, max_us = 0, rate = 0;
   std::size_t count = 0, completed = 0;
+  // The throughput phase alone: its jobs (pairs), and the CPU (user + system) this process and
+  // the peer process (the server, or the echo child) spent in it, µs per job; -1: not measured.
+  std::size_t throughput_jobs = 0;
+  double self_cpu_us_per_job = -1, peer_cpu_us_per_job = -1;
   std::string stalled;  // non-empty: what was outstanding when no answer came for 10 s
 };
 
@@ -71,6 +77,24 @@ double ProcessCpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_utime.tv_sec + u.ru_stime.tv_sec + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
+}
+
+// User + system CPU time of another process (all its threads), from /proc/PID/stat; < 0 if
+// unreadable. Resolution: one clock tick (10 ms), against seconds of CPU per phase.
+double PidCpuSeconds(pid_t pid) {
+  if (pid <= 0) return -1;
+  FILE* f = std::fopen(("/proc/" + std::to_string(pid) + "/stat").c_str(), "r");
+  if (f == nullptr) return -1;
+  char buf[1024];
+  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  buf[n] = 0;
+  // Fields after the command name (which may hold spaces), from field 3 on: utime is 14, stime 15.
+  const char* p = std::strrchr(buf, ')');
+  if (p == nullptr) return -1;
+  unsigned long long utime = 0, stime = 0;
+  if (std::sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &utime, &stime) != 2) return -1;
+  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
 double Percentile(std::vector<double> v, double q) {
@@ -238,7 +262,7 @@ int Echo() {
 // pass without progress, and returns how many have completed.
 template <class Start, class Done>
 Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start start, Done wait_done,
-              std::vector<double>* rtt) {
+              std::vector<double>* rtt, pid_t peer = -1) {
   Stats st;
   std::size_t done = 0, issued = 0;
   auto stall = [&](const char* phase) {
@@ -259,6 +283,7 @@ Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start sta
   st.count = rtt->size();
   if (!st.stalled.empty()) return st;
   const std::size_t base = done;
+  const double self0 = ProcessCpuSeconds(), peer0 = PidCpuSeconds(peer);
   const auto t0 = Clock::now();
   const auto end = t0 + std::chrono::duration<double>(seconds);
   while (Clock::now() < end) {
@@ -276,6 +301,12 @@ Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start sta
   }
   st.completed = done;
   st.rate = (done - base) / std::chrono::duration<double>(Clock::now() - t0).count();
+  st.throughput_jobs = done - base;
+  if (st.throughput_jobs > 0) {
+    const double jobs = static_cast<double>(st.throughput_jobs), peer1 = PidCpuSeconds(peer);
+    st.self_cpu_us_per_job = (ProcessCpuSeconds() - self0) * 1e6 / jobs;
+    if (peer0 >= 0 && peer1 >= 0) st.peer_cpu_us_per_job = (peer1 - peer0) * 1e6 / jobs;
+  }
   return st;
 }
 
@@ -296,7 +327,9 @@ std::string SmallJob() {
 
 nlohmann::json StatsJson(const Stats& s, const char* rate_name) {
   nlohmann::json j = {{"p50_us", s.p50_us}, {"p99_us", s.p99_us}, {"max_us", s.max_us}, {"latency_samples", s.count},
-                      {rate_name, s.rate}};
+                      {rate_name, s.rate}, {"throughput_jobs", s.throughput_jobs},
+                      {"throughput_self_cpu_us_per_job", s.self_cpu_us_per_job},
+                      {"throughput_peer_cpu_us_per_job", s.peer_cpu_us_per_job}};
   if (!s.stalled.empty()) j["stalled"] = s.stalled;
   return j;
 }
@@ -388,6 +421,7 @@ int main(int argc, char** argv) {
   std::size_t count = 2000, inflight = 16;
   double seconds = 5, plant_rate = 1000, plant_seconds = 10;
   double bare_seconds = -1;  // the bare pair's throughput phase; < 0: as --seconds
+  pid_t server_pid = -1;  // for the server's CPU per job in the throughput phase (run.sh passes it)
   bool client_filter = true;  // the SDK's client_id content filter on statuses and results
   std::chrono::milliseconds bare_release_delay{1000};  // as the SDK's kReleaseDelay; 0: at once
   for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
@@ -400,6 +434,7 @@ int main(int argc, char** argv) {
     else if (a[i] == "--rate") plant_rate = std::stod(a[i + 1]);
     else if (a[i] == "--plant-seconds") plant_seconds = std::stod(a[i + 1]);
     else if (a[i] == "--client-filter") client_filter = a[i + 1] != "off";
+    else if (a[i] == "--server-pid") server_pid = static_cast<pid_t>(std::stol(a[i + 1]));
     else if (a[i] == "--bare-release-delay-ms") bare_release_delay = std::chrono::milliseconds(std::stol(a[i + 1]));
     else {
       std::cerr << "usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W] "
@@ -453,7 +488,7 @@ int main(int argc, char** argv) {
       return static_cast<std::size_t>(p.received.load());
     };
     const double cpu0 = ProcessCpuSeconds();
-    bare = Measure(count, bare_seconds < 0 ? seconds : bare_seconds, inflight, start, wait_done, &p.rtt_us);
+    bare = Measure(count, bare_seconds < 0 ? seconds : bare_seconds, inflight, start, wait_done, &p.rtt_us, child);
     bare_cpu_us_per_pair = bare.completed > 0 ? (ProcessCpuSeconds() - cpu0) * 1e6 / bare.completed : 0;
     // The echo peer goes first, so that the pair's participant is deleted with nobody
     // writing to it (a participant deleted mid-stream has hung here once).
@@ -513,14 +548,15 @@ int main(int argc, char** argv) {
     return done;
   };
   const double cpu0 = ProcessCpuSeconds();
-  const Stats svc = Measure(count, seconds, inflight, start, wait_done, &rtt);
+  const Stats svc = Measure(count, seconds, inflight, start, wait_done, &rtt, server_pid);
   const double client_cpu_us_per_job = svc.completed > 0 ? (ProcessCpuSeconds() - cpu0) * 1e6 / svc.completed : 0;
   for (const std::string& r : results) {
     const auto doc = nlohmann::json::parse(r, nullptr, false);
     if (!doc.is_discarded() && doc.contains("wall_time_s")) engine_s.push_back(doc["wall_time_s"].get<double>() * 1e6);
   }
   if (failures > 0) std::cerr << "service_bench: " << failures << " jobs failed, first: " << first_error << "\n";
-  std::cerr << "service: p50 " << svc.p50_us << " us, p99 " << svc.p99_us << " us, " << svc.rate << " jobs/s"
+  std::cerr << "service: p50 " << svc.p50_us << " us, p99 " << svc.p99_us << " us, " << svc.rate << " jobs/s, CPU per job"
+            << " in the throughput phase: server " << svc.peer_cpu_us_per_job << " us, client " << svc.self_cpu_us_per_job << " us"
             << (svc.stalled.empty() ? "" : " STALLED " + svc.stalled) << "\n";
 
   nlohmann::json out = {
