@@ -33,15 +33,37 @@ pub struct Checked {
     pub spec_hash: String,
 }
 
+/// Feeds serialised bytes straight into the hasher (no intermediate String).
+struct HashWriter(Sha256);
+
+impl std::io::Write for HashWriter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.update(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
 /// SHA-256 of the job's canonical text (keys sorted, no whitespace): kind, spec and options
 /// all decide the result, so all of them are part of the identity of the job.
+///
+/// The canonical text is what `job.to_string()` gives (serde_json's map is ordered by key, and
+/// `Display` is the compact serialiser), streamed into the hasher by the same serialiser
+/// instead of being built first: the bytes hashed, and so the stored hashes, are unchanged
+/// (test `streamed_hash_equals_the_hash_of_the_canonical_string`).
 pub fn spec_hash(job: &Value) -> String {
-    // serde_json's map is ordered by key, so to_string is canonical.
-    let digest = Sha256::digest(job.to_string().as_bytes());
+    let mut w = HashWriter(Sha256::new());
+    // Writing into the hasher cannot fail, and a Value always serialises.
+    serde_json::to_writer(&mut w, job).expect("a JSON value serialises");
+    let digest = w.0.finalize();
+    const HEX: &[u8; 16] = b"0123456789abcdef";
     let mut s = String::with_capacity(71);
     s.push_str("sha256:");
     for b in digest {
-        s.push_str(&format!("{b:02x}"));
+        s.push(HEX[(b >> 4) as usize] as char);
+        s.push(HEX[(b & 15) as usize] as char);
     }
     s
 }
@@ -155,6 +177,41 @@ mod tests {
         assert_eq!(spec_hash(&a), spec_hash(&b));
         let c: Value = serde_json::from_str(r#"{"kind":"specify","spec":{"a":2,"b":[1,2]}}"#).unwrap();
         assert_ne!(spec_hash(&a), spec_hash(&c));
+    }
+
+    /// The method the stored hashes were made with (before the streamed hash): SHA-256 of
+    /// `to_string()`, formatted byte by byte.
+    fn spec_hash_via_string(job: &Value) -> String {
+        let digest = Sha256::digest(job.to_string().as_bytes());
+        let mut s = String::from("sha256:");
+        for b in digest {
+            s.push_str(&format!("{b:02x}"));
+        }
+        s
+    }
+
+    #[test]
+    fn streamed_hash_equals_the_hash_of_the_canonical_string() {
+        let jobs = [
+            r#"{"kind":"simulate","spec":{"system":{"a":{"rows":2,"cols":2,"data":[0.0,1.0,-1.0,-0.1]},"b":{"rows":2,"cols":1,"data":[0.0,1.0]}},"forcing":[{"omega":0.5,"amplitude":[1.0]}],"duration":1.0,"sample_rate":10.0}}"#,
+            r#"{"kind":"specify","spec":{"s":"tab\t quote\" uni\u00e9 \ud83d\ude00 ctl\u0001","n":null,"t":true,"f":false,"e":[],"o":{}},"options":{"seed":18446744073709551615,"threads":-3,"x":1e-300,"y":123456789.123456789}}"#,
+            r#"[1, 2.5, "x", {"z": 1, "a": [{}]}]"#,
+            r#""just a string""#,
+            "0",
+        ];
+        for text in jobs {
+            let v: Value = serde_json::from_str(text).unwrap();
+            assert_eq!(spec_hash(&v), spec_hash_via_string(&v), "{text}");
+        }
+    }
+
+    #[test]
+    fn hash_values_of_a_fixed_job_are_unchanged() {
+        // Stores written by earlier servers hold these values: a resubmission must still match
+        // (the value is `sha256sum` of the canonical text, computed outside this code).
+        let v: Value = serde_json::from_str(r#"{"spec": {"b": [1, 2], "a": 1}, "kind": "specify"}"#).unwrap();
+        assert_eq!(v.to_string(), r#"{"kind":"specify","spec":{"a":1,"b":[1,2]}}"#);
+        assert_eq!(spec_hash(&v), "sha256:046862c345b8baf9a0d1f6daaadafd732a3dec9ee0058b204562875de788e58e");
     }
 
     #[test]
