@@ -3,6 +3,10 @@
 use std::collections::HashSet;
 use std::fmt;
 
+use std::borrow::Cow;
+
+use serde::de::{Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 
@@ -107,11 +111,159 @@ pub fn check(req: &Request, server_id: &str, max_bytes: usize, kinds: &HashSet<S
     Ok(Checked { spec_hash: spec_hash(&job), job_json: text.to_string(), kind })
 }
 
+/// A JSON value read as a string if it is one, skipped (None) if it is anything else.
+struct LenientStr<'a>(Option<Cow<'a, str>>);
+
+impl<'de> Deserialize<'de> for LenientStr<'de> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = LenientStr<'de>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("any JSON value")
+            }
+            fn visit_borrowed_str<E>(self, v: &'de str) -> Result<Self::Value, E> {
+                Ok(LenientStr(Some(Cow::Borrowed(v))))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<Self::Value, E> {
+                Ok(LenientStr(Some(Cow::Owned(v.to_string()))))
+            }
+            fn visit_string<E>(self, v: String) -> Result<Self::Value, E> {
+                Ok(LenientStr(Some(Cow::Owned(v))))
+            }
+            fn visit_bool<E>(self, _: bool) -> Result<Self::Value, E> {
+                Ok(LenientStr(None))
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<Self::Value, E> {
+                Ok(LenientStr(None))
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<Self::Value, E> {
+                Ok(LenientStr(None))
+            }
+            fn visit_f64<E>(self, _: f64) -> Result<Self::Value, E> {
+                Ok(LenientStr(None))
+            }
+            fn visit_unit<E>(self) -> Result<Self::Value, E> {
+                Ok(LenientStr(None))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                while a.next_element::<IgnoredAny>()?.is_some() {}
+                Ok(LenientStr(None))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                while a.next_entry::<IgnoredAny, IgnoredAny>()?.is_some() {}
+                Ok(LenientStr(None))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// The engine's `error` object: its string fields `code`, `message`, `path`; anything else
+/// (other fields, a value that is not an object) is skipped, as `Value::get` would miss it.
+#[derive(Default)]
+struct EngineError<'a> {
+    code: Option<Cow<'a, str>>,
+    message: Option<Cow<'a, str>>,
+    path: Option<Cow<'a, str>>,
+}
+
+impl<'de> Deserialize<'de> for EngineError<'de> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = EngineError<'de>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("any JSON value")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                let mut e = EngineError::default();
+                while let Some(key) = a.next_key::<Cow<'de, str>>()? {
+                    // A repeated key: the last one counts, as in serde_json's Value.
+                    match key.as_ref() {
+                        "code" => e.code = a.next_value::<LenientStr>()?.0,
+                        "message" => e.message = a.next_value::<LenientStr>()?.0,
+                        "path" => e.path = a.next_value::<LenientStr>()?.0,
+                        _ => {
+                            a.next_value::<IgnoredAny>()?;
+                        }
+                    }
+                }
+                Ok(e)
+            }
+            fn visit_borrowed_str<E>(self, _: &'de str) -> Result<Self::Value, E> {
+                Ok(EngineError::default())
+            }
+            fn visit_str<E>(self, _: &str) -> Result<Self::Value, E> {
+                Ok(EngineError::default())
+            }
+            fn visit_bool<E>(self, _: bool) -> Result<Self::Value, E> {
+                Ok(EngineError::default())
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<Self::Value, E> {
+                Ok(EngineError::default())
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<Self::Value, E> {
+                Ok(EngineError::default())
+            }
+            fn visit_f64<E>(self, _: f64) -> Result<Self::Value, E> {
+                Ok(EngineError::default())
+            }
+            fn visit_unit<E>(self) -> Result<Self::Value, E> {
+                Ok(EngineError::default())
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                while a.next_element::<IgnoredAny>()?.is_some() {}
+                Ok(EngineError::default())
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// The two members of a result document the server looks at; the rest (the result itself) is
+/// skipped without being built. Only an object has them: anything else fails to deserialise,
+/// which `reply_from_engine` treats like text that is not JSON.
+#[derive(Default)]
+struct EngineHead<'a> {
+    status: Option<Cow<'a, str>>,
+    error: Option<EngineError<'a>>,
+}
+
+impl<'de> Deserialize<'de> for EngineHead<'de> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = EngineHead<'de>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                let mut h = EngineHead::default();
+                while let Some(key) = a.next_key::<Cow<'de, str>>()? {
+                    match key.as_ref() {
+                        "status" => h.status = a.next_value::<LenientStr>()?.0,
+                        "error" => h.error = Some(a.next_value()?),
+                        _ => {
+                            a.next_value::<IgnoredAny>()?;
+                        }
+                    }
+                }
+                Ok(h)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// Maps the engine's result document to a reply. The engine reports every failure as
-/// `{"status": "error", "error": {"code", "message", "path"}}`.
+/// `{"status": "error", "error": {"code", "message", "path"}}`. Only `status` and `error` are
+/// read (a borrowed, partial parse: the result members are skipped, not built as a `Value`);
+/// the outcome is the same as reading them from the whole parsed document (test
+/// `partial_parse_maps_like_the_whole_document`).
 pub fn reply_from_engine(result_json: String, timed_out: bool, wall_time_s: f64) -> Reply {
-    let parsed: Option<Value> = serde_json::from_str(&result_json).ok();
-    let status = parsed.as_ref().and_then(|v| v.get("status")).and_then(Value::as_str).unwrap_or("error");
+    let head: EngineHead = serde_json::from_str(&result_json).unwrap_or_default();
+    let status = head.status.as_deref().unwrap_or("error");
     if status != "error" {
         return Reply {
             state: crate::bus::State::Succeeded,
@@ -122,13 +274,14 @@ pub fn reply_from_engine(result_json: String, timed_out: bool, wall_time_s: f64)
             wall_time_s,
         };
     }
-    let err = parsed.as_ref().and_then(|v| v.get("error"));
-    let field = |k: &str| err.and_then(|e| e.get(k)).and_then(Value::as_str).unwrap_or("").to_string();
-    let mut code = field("code");
+    let err = head.error.unwrap_or_default();
+    let text = |f: Option<Cow<str>>| f.map(Cow::into_owned).unwrap_or_default();
+    let mut code = text(err.code);
     if code.is_empty() {
         code = "internal".into();
     }
-    let mut message = field("message");
+    let mut message = text(err.message);
+    let error_path = text(err.path);
     let state = match code.as_str() {
         "cancelled" if timed_out => {
             code = "timed_out".into();
@@ -139,7 +292,7 @@ pub fn reply_from_engine(result_json: String, timed_out: bool, wall_time_s: f64)
         "timed_out" => crate::bus::State::TimedOut,
         _ => crate::bus::State::Failed,
     };
-    Reply { state, error_code: code, error_message: message, error_path: field("path"), result_json, wall_time_s }
+    Reply { state, error_code: code, error_message: message, error_path, result_json, wall_time_s }
 }
 
 #[cfg(test)]
@@ -246,6 +399,122 @@ mod tests {
         let c = check(&request(r#"{"kind":"simulate","spec":{}}"#), "s1", 1000, &kinds()).ok().unwrap();
         assert_eq!(c.kind, "simulate");
         assert!(c.spec_hash.starts_with("sha256:"));
+    }
+
+    /// The mapping as it was, from the whole parsed document.
+    fn reply_from_whole_document(result_json: String, timed_out: bool, wall_time_s: f64) -> Reply {
+        let parsed: Option<Value> = serde_json::from_str(&result_json).ok();
+        let status = parsed.as_ref().and_then(|v| v.get("status")).and_then(Value::as_str).unwrap_or("error");
+        if status != "error" {
+            return Reply {
+                state: crate::bus::State::Succeeded,
+                error_code: String::new(),
+                error_message: String::new(),
+                error_path: String::new(),
+                result_json,
+                wall_time_s,
+            };
+        }
+        let err = parsed.as_ref().and_then(|v| v.get("error"));
+        let field = |k: &str| err.and_then(|e| e.get(k)).and_then(Value::as_str).unwrap_or("").to_string();
+        let mut code = field("code");
+        if code.is_empty() {
+            code = "internal".into();
+        }
+        let mut message = field("message");
+        let state = match code.as_str() {
+            "cancelled" if timed_out => {
+                code = "timed_out".into();
+                message = "the job's time limit passed".into();
+                crate::bus::State::TimedOut
+            }
+            "cancelled" => crate::bus::State::Cancelled,
+            "timed_out" => crate::bus::State::TimedOut,
+            _ => crate::bus::State::Failed,
+        };
+        Reply { state, error_code: code, error_message: message, error_path: field("path"), result_json, wall_time_s }
+    }
+
+    #[test]
+    fn partial_parse_maps_like_the_whole_document() {
+        let docs = [
+            r#"{"result":{"t":[0,0.1],"y":{"rows":1,"cols":2,"data":[1e-3,"x"]}},"status":"ok","wall_time_s":3.5e-5}"#,
+            r#"{"status":"converged","result":[{"a":[[[]]]}]}"#,
+            r#"{"status":"error","error":{"code":"invalid_spec","message":"m \"q\" \u00e9","path":"/spec/x","extra":[1]}}"#,
+            r#"{"error":{"path":"/p","code":"cancelled"},"status":"error"}"#,
+            r#"{"status":"error","error":{"code":"timed_out","message":"late"}}"#,
+            r#"{"status":"error","error":{"code":5,"message":{"no":1},"path":[1]}}"#,
+            r#"{"status":"error","error":"just text"}"#,
+            r#"{"status":"error","error":[1,2]}"#,
+            r#"{"status":"error","error":null}"#,
+            r#"{"status":"error"}"#,
+            r#"{"status":7,"error":{"code":"invalid_spec","message":"m"}}"#,
+            r#"{"status":null}"#,
+            r#"{"status":"ok","status":"error","error":{"code":"a","code":"b"}}"#,
+            r#"{"status":"error","error":{"code":"x"},"error":{"message":"second"}}"#,
+            r#"{}"#,
+            r#"[]"#,
+            r#"["ok"]"#,
+            r#""ok""#,
+            "3",
+            "null",
+            "garbage",
+            r#"{"status":"ok"} trailing"#,
+            r#"{"status":"ok""#,
+            "",
+        ];
+        for doc in docs {
+            for timed_out in [false, true] {
+                let a = reply_from_engine(doc.to_string(), timed_out, 0.25);
+                let b = reply_from_whole_document(doc.to_string(), timed_out, 0.25);
+                let key = |r: &Reply| {
+                    (r.state, r.error_code.clone(), r.error_message.clone(), r.error_path.clone(), r.result_json.clone(), r.wall_time_s)
+                };
+                assert_eq!(key(&a), key(&b), "{doc} (timed_out {timed_out})");
+            }
+        }
+    }
+
+    /// Not a check (nothing timed is asserted): the per-call cost of admission's JSON work and
+    /// of the reply mapping, old method beside new, on the service benchmark's small job and
+    /// the engine's real result for it. `cargo test --release -p modeshaperd json_cost -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn json_cost_old_and_new() {
+        let job = r#"{"kind":"simulate","spec":{"duration":1.0,"forcing":[{"amplitude":[1.0],"omega":0.5}],"sample_rate":10.0,"system":{"a":{"cols":2,"data":[0.0,1.0,-1.0,-0.1],"rows":2},"b":{"cols":1,"data":[0.0,1.0],"rows":2}}}}"#;
+        let result = modeshaper_engine::run_job(job, None, None);
+        let req = request(job);
+        let kinds = kinds();
+        let n = 20_000;
+        let time = |f: &mut dyn FnMut()| {
+            let t = std::time::Instant::now();
+            for _ in 0..n {
+                f();
+            }
+            t.elapsed().as_secs_f64() * 1e6 / n as f64
+        };
+        for round in 0..3 {
+            let old_check = time(&mut || {
+                let text = std::str::from_utf8(&req.job_json).unwrap();
+                let v: Value = serde_json::from_str(text).unwrap();
+                std::hint::black_box((spec_hash_via_string(&v), text.to_string()));
+            });
+            let new_check = time(&mut || {
+                std::hint::black_box(check(&req, "s1", 1 << 20, &kinds).ok());
+            });
+            let old_reply = time(&mut || {
+                std::hint::black_box(reply_from_whole_document(result.clone(), false, 0.1));
+            });
+            let new_reply = time(&mut || {
+                std::hint::black_box(reply_from_engine(result.clone(), false, 0.1));
+            });
+            println!(
+                "round {round}: job {} B, result {} B; admission JSON old {old_check:.2} us, new {new_check:.2} us; \
+                 reply mapping old {old_reply:.2} us, new {new_reply:.2} us",
+                job.len(),
+                result.len()
+            );
+        }
     }
 
     #[test]
