@@ -2,10 +2,14 @@
 // phi not met, per raw status) as counters: BM_PatternRow/<formulation>_<preset>.
 // MODESHAPER_PATTERN_BENCH_BACKEND (a JSON object, the spec's `backend`) overrides the backend
 // options, e.g. '{"name": "pattern_search", "poll": "mads_orthogonal"}';
-// MODESHAPER_OPTIMIZE_BENCH_TRIALS the number of trials (100).
+// MODESHAPER_OPTIMIZE_BENCH_TRIALS the number of trials (100);
+// MODESHAPER_PATTERN_BENCH_DUMP=DIR writes DIR/<formulation>_<preset>.txt, one line per trial
+// (index, J_comp and f to 17 digits, status, raw status, evaluations, iterations), to compare
+// two builds' trajectories trial by trial.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <numbers>
@@ -47,6 +51,17 @@ void BM_PatternRow(benchmark::State& state, const std::string& formulation, cons
   state.counters["phi_met"] = r.summary.phi_met_fraction;
   state.counters["within_1pct"] = r.summary.within_best_fraction;
   state.counters["evals_per_trial"] = static_cast<double>(r.summary.evaluations) / std::max(1, r.summary.trials);
+  if (const char* dir = std::getenv("MODESHAPER_PATTERN_BENCH_DUMP")) {
+    const std::string path = std::string(dir) + "/" + formulation + "_" + preset + ".txt";
+    if (FILE* out = std::fopen(path.c_str(), "w")) {
+      for (std::size_t i = 0; i < r.trials.size(); ++i) {
+        const TrialResult& t = r.trials[i];
+        std::fprintf(out, "%zu %.17g %.17g %s %s %d %d\n", i, t.figures.j_comp, t.solve.f, std::string(ToString(t.status)).c_str(),
+                     t.solve.raw_status.c_str(), t.solve.evaluations, t.solve.iterations);
+      }
+      std::fclose(out);
+    }
+  }
   for (const auto& [k, v] : raw) state.counters["raw_" + k] = v;
   for (const auto& [k, v] : status) state.counters["st_" + k] = v;
 }

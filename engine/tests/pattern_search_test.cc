@@ -1,5 +1,6 @@
 // Pattern search's variable projection (the relaxed formulation's free eigenvectors set to
 // their minimiser by a search step instead of being polled).
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -117,6 +118,124 @@ TEST(PatternSearch, ReadsTheVariableProjectionSwitch) {
   } catch (const JobError& e) {
     EXPECT_EQ(e.error().path, "/spec/backend/variable_projection");
   }
+}
+
+// Forwards to a DesignNlp, counting the calls; with objective_alone false its EvaluateObjective
+// reports "cannot evaluate f alone", so pattern search evaluates every point in full (the
+// search without its objective-first rejection).
+class CountingNlp : public Nlp {
+ public:
+  CountingNlp(const Nlp& inner, bool objective_alone) : inner_(inner), objective_alone_(objective_alone) {}
+  int variables() const override { return inner_.variables(); }
+  int constraints() const override { return inner_.constraints(); }
+  const Eigen::VectorXd& lower() const override { return inner_.lower(); }
+  const Eigen::VectorXd& upper() const override { return inner_.upper(); }
+  const Eigen::VectorXd& constraint_lower() const override { return inner_.constraint_lower(); }
+  const Eigen::VectorXd& constraint_upper() const override { return inner_.constraint_upper(); }
+  const Eigen::VectorXd& scale() const override { return inner_.scale(); }
+  bool smooth() const override { return inner_.smooth(); }
+  bool gauss_newton() const override { return inner_.gauss_newton(); }
+  bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const override {
+    ++full;
+    return inner_.Evaluate(x, derivatives, out);
+  }
+  bool EvaluateObjective(const Eigen::VectorXd& x, double* f) const override {
+    if (!objective_alone_) return false;
+    ++objective;
+    return inner_.EvaluateObjective(x, f);
+  }
+  mutable int full = 0, objective = 0;
+
+ private:
+  const Nlp& inner_;
+  bool objective_alone_;
+};
+
+// A study start moved by a random step of a tenth of each variable's scale, inside the bounds.
+Eigen::VectorXd PointNear(const internal::DesignNlp& nlp, const OptimizeProblem& problem, int k, std::mt19937_64* rng) {
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd x = nlp.FromParameters(RandomStart(problem, 3, k));
+  for (Eigen::Index i = 0; i < x.size(); ++i) x(i) += 0.1 * normal(*rng) * nlp.scale()(i);
+  return x.cwiseMax(nlp.lower()).cwiseMin(nlp.upper());
+}
+
+// Pattern search rejects a point on f alone (Nlp::EvaluateObjective) only where the full
+// evaluation's f decides, so the two f must be the same double.
+TEST(PatternSearch, ObjectiveAloneIsTheFullEvaluationsObjectiveBitForBit) {
+  for (const char* formulation : {"strict", "relaxed"})
+    for (const char* preset : {"tight", "loose"}) {
+      const OptimizeSpec s = Read(PendulumSpec("[1,2]", preset, formulation, R"("pattern_search")"));
+      const internal::DesignNlp nlp(s.problem, "/spec");
+      std::mt19937_64 rng(7);
+      int evaluated = 0;
+      for (int k = 0; k < 200; ++k) {
+        const Eigen::VectorXd x = PointNear(nlp, s.problem, k, &rng);
+        NlpPoint fresh;
+        const bool fresh_ok = nlp.Evaluate(x, false, &fresh);
+        double f = std::nan("");
+        const bool ok = nlp.EvaluateObjective(x, &f);
+        NlpPoint after;  // the relaxed formulation's Evaluate takes EvaluateObjective's point
+        const bool after_ok = nlp.Evaluate(x, false, &after);
+        ASSERT_EQ(ok, fresh_ok) << formulation << " " << preset << " point " << k;
+        ASSERT_EQ(after_ok, fresh_ok);
+        if (!ok) continue;
+        ++evaluated;
+        EXPECT_EQ(f, fresh.f) << formulation << " " << preset << " point " << k;
+        EXPECT_EQ(after.f, fresh.f);
+        EXPECT_EQ(after.c, fresh.c);
+      }
+      EXPECT_GT(evaluated, 150) << formulation << " " << preset;
+    }
+}
+
+// The objective-first rejection changes nothing but the work: the same trajectory (x, f, h,
+// evaluations, iterations, status) as with every point evaluated in full, and fewer full
+// evaluations where it applies (a feasible start under the progressive barrier; the extreme
+// barrier once phase one found a feasible point).
+TEST(PatternSearch, RejectingOnTheObjectiveFirstKeepsTheTrajectory) {
+  const OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")"));
+  const internal::DesignNlp nlp(s.problem, "/spec");
+  auto backend = MakeBackend(BackendKind::kPatternSearch);
+  int feasible_starts = 0, infeasible_starts = 0;
+  for (int k = 0; k < 400 && (feasible_starts < 2 || infeasible_starts < 2); ++k) {
+    const Eigen::VectorXd x0 = nlp.FromParameters(RandomStart(s.problem, 1, k));
+    NlpPoint p;
+    ASSERT_TRUE(nlp.Evaluate(x0, false, &p));
+    const bool feasible = Violation(nlp, x0, p.c) == 0;
+    if (feasible ? feasible_starts >= 2 : infeasible_starts >= 2) continue;
+    (feasible ? feasible_starts : infeasible_starts) += 1;
+    for (const auto barrier : {PatternSearchOptions::Barrier::kProgressive, PatternSearchOptions::Barrier::kExtreme}) {
+      SolverOptions o = s.solver;
+      o.pattern.barrier = barrier;
+      const CountingNlp with(nlp, true), without(nlp, false);
+      SolverResult a, b;
+      backend->Solve(with, x0, o, JobContext(), &a);
+      backend->Solve(without, x0, o, JobContext(), &b);
+      const bool extreme = barrier == PatternSearchOptions::Barrier::kExtreme;
+      SCOPED_TRACE(::testing::Message() << "start " << k << (feasible ? " feasible" : " infeasible") << (extreme ? " extreme" : " progressive"));
+      EXPECT_EQ(a.x, b.x);
+      EXPECT_EQ(a.f, b.f);
+      EXPECT_EQ(a.violation, b.violation);
+      EXPECT_EQ(a.evaluations, b.evaluations);
+      EXPECT_EQ(a.iterations, b.iterations);
+      EXPECT_EQ(a.status, b.status);
+      EXPECT_EQ(a.raw_status, b.raw_status);
+      EXPECT_EQ(without.full, b.evaluations);  // without: every point in full
+      EXPECT_EQ(without.objective, 0);
+      EXPECT_LE(with.full, a.evaluations);
+      if (feasible || (extreme && a.violation == 0)) {
+        // Most polls around a feasible incumbent do not lower f: most points need no c.
+        EXPECT_LT(with.full, a.evaluations / 2);
+      } else if (!extreme) {
+        // Progressive barrier from an infeasible start: an infeasible point that lowers h is
+        // taken whatever its f, so no point is rejected on f alone.
+        EXPECT_EQ(with.full, a.evaluations);
+        EXPECT_EQ(with.objective, 0);
+      }
+    }
+  }
+  EXPECT_EQ(feasible_starts, 2);
+  EXPECT_EQ(infeasible_starts, 2);
 }
 
 }  // namespace

@@ -41,6 +41,18 @@ struct DerivativePointCache {
 };
 thread_local DerivativePointCache derivative_point_cache;
 
+// The last point the relaxed formulation's EvaluateObjective evaluated (its objective is its
+// whole evaluation), by the DesignNlp's id and x: pattern search asks for f first and, when it
+// does not reject the point on f, for Evaluate at the same x, which takes this one instead of
+// evaluating the point twice.
+struct ObjectivePointCache {
+  std::uint64_t owner = 0;
+  Eigen::VectorXd x;
+  NlpPoint point;
+  bool ok = false;
+};
+thread_local ObjectivePointCache objective_point_cache;
+
 // Per-thread solvers and scratch of the strict evaluation, reused so that an evaluation does
 // not reallocate their storage (compute() overwrites every entry it reads: same results).
 struct StrictScratch {
@@ -252,9 +264,13 @@ Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eige
 
 bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
   if (problem_.formulation != Formulation::kStrict) {
-    NlpPoint p;
-    if (!Evaluate(x, false, &p)) return false;
-    *f = p.f;
+    ObjectivePointCache& cache = objective_point_cache;
+    cache.owner = 0;  // (in case the evaluation throws)
+    cache.ok = EvaluatePoint(x, false, &cache.point);
+    cache.x = x;
+    cache.owner = id_;
+    if (!cache.ok) return false;
+    *f = cache.point.f;
     return true;
   }
   EvaluateScratch& s = evaluate_scratch;
@@ -274,7 +290,15 @@ bool DesignNlp::HasDerivativePoint(const Eigen::VectorXd& x) const {
 }
 
 bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
-  if (!derivatives) return EvaluatePoint(x, false, out);
+  if (!derivatives) {
+    const ObjectivePointCache& objective = objective_point_cache;
+    if (objective.owner == id_ && objective.x.size() == x.size() && objective.x == x) {
+      out->f = objective.point.f;
+      out->c = objective.point.c;
+      return objective.ok;
+    }
+    return EvaluatePoint(x, false, out);
+  }
   DerivativePointCache& cache = derivative_point_cache;
   if (HasDerivativePoint(x)) {
     *out = cache.point;

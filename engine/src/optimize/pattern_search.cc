@@ -6,7 +6,10 @@
 // Variables the Nlp can minimise in closed form given the others (variable_projection.h) are
 // not polled; a search step (GPS/MADS theory's, MATLAB's SearchFcn) sets them to that minimiser
 // at the start and whenever a poll moved an incumbent. At a final point the poll is stationary
-// in the polled variables and the projected ones are optimal given them.
+// in the polled variables and the projected ones are optimal given them. Where only feasible
+// points can be taken (a feasible incumbent, out of phase one, no infeasible point acceptable
+// under the barrier) a point is evaluated in f first and rejected without c when f does not
+// beat the feasible incumbent's: the same decisions as a full evaluation, with less work.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -48,10 +51,16 @@ class Search {
   Search(const Nlp& nlp, int max_evals, const VariableProjection* projection, std::vector<int> polled)
       : nlp_(nlp), max_evals_(max_evals), projection_(projection), polled_(std::move(polled)) {}
 
-  Candidate Evaluate(const Eigen::VectorXd& x) {
+  // `reject_from`: a value of f from which on the point cannot be taken (set only when no
+  // infeasible point can be either); f is then evaluated first (Nlp::EvaluateObjective, no
+  // constraints) and the point returned rejected (not ok) without c when f >= *reject_from.
+  // It still counts one evaluation. When f cannot be evaluated alone the full evaluation
+  // decides.
+  Candidate Evaluate(const Eigen::VectorXd& x, const double* reject_from = nullptr) {
     Candidate c;
     c.x = x;
     ++evaluations_;
+    if (double f; reject_from != nullptr && nlp_.EvaluateObjective(x, &f) && !(f < *reject_from)) return c;
     if (!nlp_.Evaluate(c.x, false, &point_)) return c;
     c.ok = true;
     c.f = point_.f;
@@ -192,6 +201,15 @@ class PatternSearch : public Backend {
         }
         return 0;
       };
+      // accept() rejects every c with f >= feasible.f unless it is phase one's or the
+      // progressive barrier's infeasible one (0 < h <= h_max): with a feasible incumbent, out of
+      // phase one and no such h possible (extreme barrier, or h_max = 0 as from a feasible
+      // start), a point with f >= feasible.f is rejected whatever its c, which then need not be
+      // evaluated (the constraint's eigenvalues are most of a strict evaluation).
+      auto reject_from = [&]() -> const double* {
+        const bool infeasible_takeable = phase_one || (progressive && h_max > 0);
+        return !infeasible_takeable && feasible.ok ? &feasible.f : nullptr;
+      };
       bool success = false, improving = false;
       Eigen::VectorXd moved;  // the last point taken as an incumbent
       for (int k = 0; k < 2 * n && !s.Exhausted(); ++k) {
@@ -199,7 +217,7 @@ class PatternSearch : public Backend {
         const int col = last_success >= 0 ? (k == 0 ? last_success : (k <= last_success ? k - 1 : k)) : k;
         const Eigen::VectorXd x = s.Poll(center.x, dirs.col(col), mesh);
         if (x == center.x) continue;
-        const int taken = accept(s.Evaluate(x));
+        const int taken = accept(s.Evaluate(x, reject_from()));
         if (taken > 0) moved = x;
         if (taken == 1) improving = true;
         if (taken == 2) {
@@ -210,7 +228,7 @@ class PatternSearch : public Backend {
       }
       // Search step: the moved incumbent's projected variables to their minimiser.
       if (Eigen::VectorXd projected; moved.size() > 0 && !s.Exhausted() && s.Project(moved, &projected))
-        accept(s.Evaluate(projected));
+        accept(s.Evaluate(projected, reject_from()));
       if (progressive && infeasible.ok) h_max = std::min(h_max, infeasible.h);
       history.push_back(progress());
       if (success) {
