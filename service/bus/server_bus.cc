@@ -8,6 +8,10 @@
 // unregister_instance called from the reception callback, see clients/sdk/src/client.cc).
 //   job_status   writer, keyed TRANSIENT_LOCAL state
 //   job_result   writer, keyed TRANSIENT_LOCAL state, related_sample_identity = the request's
+// The status and result writers come in generations (msb_server_rotate_state_writers): a
+// retired pair stays until the host has released the jobs it holds, then is deleted, which
+// is the only way to drop a sample that Fast DDS 2.9.1 no longer lets be unregistered (see
+// server_bus.h).
 //   server_info  writer, liveliness AUTOMATIC
 #include "modeshaper/bus/server_bus.h"
 
@@ -18,6 +22,7 @@
 #include <mutex>
 #include <shared_mutex>
 #include <string>
+#include <vector>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -86,12 +91,20 @@ struct msb_server {
   fdds::Subscriber* subscriber = nullptr;
   fdds::DataReader* request_reader = nullptr;
   fdds::DataReader* control_reader = nullptr;
-  fdds::DataWriter* status_writer = nullptr;
-  fdds::DataWriter* result_writer = nullptr;
+  fdds::Topic* status_topic = nullptr;
+  fdds::Topic* result_topic = nullptr;
+  // One generation of the keyed state writers.
+  struct StateWriters {
+    fdds::DataWriter* status = nullptr;
+    fdds::DataWriter* result = nullptr;
+    std::uint64_t generation = 0;
+  };
+  StateWriters state;                 // publishes go here
+  std::vector<StateWriters> retired;  // older generations, until the host retires them
   fdds::DataWriter* info_writer = nullptr;
   std::mutex info_mu;  // ServerInfo samples are assembled from several host threads
-  // Publishes hold it shared; msb_server_stop exclusively, so that no write runs into a
-  // writer being deleted.
+  // Publishes and releases hold it shared; msb_server_stop and the writer rotation and
+  // retirement exclusively, so that no write runs into a writer being replaced or deleted.
   std::shared_mutex entities_mu;
   bool deleted = false;
 
@@ -159,6 +172,21 @@ fdds::Topic* MakeTopic(fdds::DomainParticipant* p, const char* name, fdds::Topic
   return p->create_topic(name, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
 }
 
+// A new generation of status and result writers (both or neither).
+bool MakeStateWriters(msb_server* s, msb_server::StateWriters* out) {
+  using modeshaper::bus::kStateWriterProfile;
+  fdds::DataWriter* status = s->publisher->create_datawriter_with_profile(s->status_topic, kStateWriterProfile);
+  fdds::DataWriter* result = s->publisher->create_datawriter_with_profile(s->result_topic, kStateWriterProfile);
+  if (!status || !result) {
+    if (status) s->publisher->delete_datawriter(status);
+    if (result) s->publisher->delete_datawriter(result);
+    return false;
+  }
+  out->status = status;
+  out->result = result;
+  return true;
+}
+
 bool Build(msb_server* s, std::string* why) {
   const auto& cfg = s->config;
   if (!modeshaper::bus::LoadProfiles(cfg.profiles_path ? cfg.profiles_path : "", why)) return false;
@@ -181,11 +209,12 @@ bool Build(msb_server* s, std::string* why) {
     *why = "cannot create the publisher and subscriber";
     return false;
   }
-  using modeshaper::bus::kServerInfoWriterProfile, modeshaper::bus::kStateWriterProfile;
-  s->status_writer = s->publisher->create_datawriter_with_profile(status, kStateWriterProfile);
-  s->result_writer = s->publisher->create_datawriter_with_profile(result, kStateWriterProfile);
+  using modeshaper::bus::kServerInfoWriterProfile;
+  s->status_topic = status;
+  s->result_topic = result;
+  const bool state = MakeStateWriters(s, &s->state);
   s->info_writer = s->publisher->create_datawriter_with_profile(info, kServerInfoWriterProfile);
-  if (!s->status_writer || !s->result_writer || !s->info_writer) {
+  if (!state || !s->info_writer) {
     *why = "cannot create the status, result and server-info writers (check the profiles)";
     return false;
   }
@@ -245,7 +274,7 @@ int msb_server_publish_status(msb_server* s, const msb_status* st) {
   m.stage(st->stage ? st->stage : "");
   m.message(st->message ? st->message : "");
   m.seq(++s->status_seq);
-  return s->status_writer->write(&m) ? 0 : -1;
+  return s->state.status->write(&m) ? 0 : -1;
 }
 
 int msb_server_publish_result(msb_server* s, const msb_result* r) {
@@ -265,7 +294,7 @@ int msb_server_publish_result(msb_server* s, const msb_result* r) {
   // A fresh WriteParams per write: write() fills in the sample's own identity.
   rtps::WriteParams params;
   if (r->related != nullptr && r->related->valid) params.related_sample_identity(UnpackIdentity(*r->related));
-  return s->result_writer->write(&m, params) ? 0 : -1;
+  return s->state.result->write(&m, params) ? 0 : -1;
 }
 
 int msb_server_publish_info(msb_server* s, const msb_server_info* in) {
@@ -295,10 +324,48 @@ int msb_server_release_job(msb_server* s, const std::uint8_t* job_id) {
   SetId(&status.job_id(), job_id);
   modeshaper::bus::JobResult result;
   SetId(&result.job_id(), job_id);
+  // The current generation first; a job answered just before a rotation is on a retired one.
   int released = 0;
-  if (s->status_writer->unregister_instance(&status, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) ++released;
-  if (s->result_writer->unregister_instance(&result, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) ++released;
+  auto release = [&](const msb_server::StateWriters& w) {
+    if (!(released & 1) && w.status->unregister_instance(&status, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) released |= 1;
+    if (!(released & 2) && w.result->unregister_instance(&result, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) released |= 2;
+  };
+  release(s->state);
+  for (auto it = s->retired.rbegin(); it != s->retired.rend() && released != 3; ++it) release(*it);
   return released;
+}
+
+std::int64_t msb_server_rotate_state_writers(msb_server* s) {
+  std::unique_lock<std::shared_mutex> lock(s->entities_mu);
+  if (s->deleted) return -1;
+  msb_server::StateWriters next;
+  try {
+    if (!MakeStateWriters(s, &next)) return -1;
+  } catch (const std::exception&) {
+    return -1;
+  }
+  next.generation = s->state.generation + 1;
+  s->retired.push_back(s->state);
+  s->state = next;
+  return static_cast<std::int64_t>(s->retired.back().generation);
+}
+
+int msb_server_retire_state_writers(msb_server* s, std::uint64_t generation) {
+  std::unique_lock<std::shared_mutex> lock(s->entities_mu);
+  if (s->deleted) return -1;
+  int deleted = 0;
+  auto keep = s->retired.begin();
+  for (auto& w : s->retired) {
+    if (w.generation <= generation) {
+      s->publisher->delete_datawriter(w.status);
+      s->publisher->delete_datawriter(w.result);
+      ++deleted;
+    } else {
+      *keep++ = w;
+    }
+  }
+  s->retired.erase(keep, s->retired.end());
+  return deleted;
 }
 
 int msb_server_matched_clients(msb_server* s) { return s->matched.load(); }

@@ -224,6 +224,45 @@ def test_bus_retention_releases_old_jobs_and_the_store_still_answers_them(env):
     assert srv.poll() is None
 
 
+def test_state_writer_generations_rotate_and_retire_without_losing_an_answer(env):
+    # A new generation of status and result writers every 3 answers (bus_rotate_jobs; the
+    # server also rotates by itself when a writer loses track of an instance), a window of 5.
+    # Jobs answered on a retired generation stay readable until the window moves past them;
+    # then that generation is deleted. Every release finds its instances (none lost).
+    srv = env.server("s1", bus_retention_jobs=5, bus_rotate_jobs=3)
+    path = env.write("job.json", small_job())
+    ids = [f"{0x60 + i:02x}" * 16 for i in range(10)]
+    first = {}
+    for job_id in ids:
+        rc, doc, err = submit(env, path, "--id", job_id)
+        assert rc == 0, err
+        first[job_id] = doc
+    # Generations: 0 holds jobs 0-2, 1 jobs 3-5, 2 jobs 6-8, 3 (current) job 9.
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_rotations_total") == 3, 30, "3 rotations")
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 5, 30, "5 jobs released from the bus")
+    # Jobs 0-4 released: generation 0 is empty and deleted; 1 (job 5) and 2 remain.
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_retired_writer_generations") == 2, 30, "generation 0 deleted")
+    assert metric(srv.http, "modeshaperd_bus_lost_instances_total") == 0
+    # A late joiner reads answers held by a retired generation and by the current one.
+    for job_id in (ids[5], ids[7], ids[9]):
+        r = env.cli("status", job_id, "--wait", "30", "--compact")
+        assert r.returncode == 0 and json.loads(r.stdout) == first[job_id], (job_id, r.returncode, r.stdout, r.stderr)
+    r = env.cli("status", ids[1], "--wait", "3", "--compact")
+    assert r.returncode != 0 and "no server knows job" in r.stderr, (r.returncode, r.stdout, r.stderr)
+    # Resubmitted: answered from the store on the current generation.
+    rc, doc, err = submit(env, path, "--id", ids[1])
+    assert rc == 0 and doc == first[ids[1]], (rc, doc, err)
+    assert metric(srv.http, 'modeshaperd_jobs_total{state="succeeded"}') == 10
+    # The window moves on (the resubmission pushes job 5 out): generation 1 is deleted too.
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 6, 30, "one more job released")
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_retired_writer_generations") == 1, 30, "generation 1 deleted")
+    assert metric(srv.http, "modeshaperd_bus_lost_instances_total") == 0
+    r = env.cli("status", ids[7], "--wait", "30", "--compact")
+    assert r.returncode == 0 and json.loads(r.stdout) == first[ids[7]], (r.returncode, r.stdout, r.stderr)
+    assert json.loads(http_get(srv.http, "/healthz"))["status"] == "serving"
+    assert srv.poll() is None
+
+
 def test_cancel_of_a_running_job(env):
     srv = env.server("s1")
     job_id = "44" * 16

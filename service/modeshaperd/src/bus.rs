@@ -94,6 +94,8 @@ mod ffi {
         pub fn msb_server_publish_result(server: *mut Server, result: *const JobResult) -> c_int;
         pub fn msb_server_publish_info(server: *mut Server, info: *const ServerInfo) -> c_int;
         pub fn msb_server_release_job(server: *mut Server, job_id: *const u8) -> c_int;
+        pub fn msb_server_rotate_state_writers(server: *mut Server) -> i64;
+        pub fn msb_server_retire_state_writers(server: *mut Server, generation: u64) -> c_int;
         pub fn msb_server_stop(server: *mut Server);
         pub fn msb_server_free(server: *mut Server);
     }
@@ -308,10 +310,23 @@ impl Bus {
         unsafe { ffi::msb_server_publish_result(self.raw.as_ptr(), &r) == 0 }
     }
 
-    /// Unregisters the job's status and result instances (see `retention`); how many of the
-    /// two were registered, or -1 once stopped.
+    /// Unregisters the job's status and result instances (see `retention`), in the current
+    /// writer generation or a retired one: bit 1 the status, bit 2 the result instance was
+    /// released (3 = both), or -1 once stopped.
     pub fn release_job(&self, id: &JobId) -> i32 {
         unsafe { ffi::msb_server_release_job(self.raw.as_ptr(), id.0.as_ptr()) }
+    }
+
+    /// Starts a new generation of status and result writers (see server_bus.h); the retired
+    /// generation's number, or None when the new writers could not be created.
+    pub fn rotate_state_writers(&self) -> Option<u64> {
+        let g = unsafe { ffi::msb_server_rotate_state_writers(self.raw.as_ptr()) };
+        (g >= 0).then_some(g as u64)
+    }
+
+    /// Deletes the retired writer generations numbered <= `generation`.
+    pub fn retire_state_writers(&self, generation: u64) -> i32 {
+        unsafe { ffi::msb_server_retire_state_writers(self.raw.as_ptr(), generation) }
     }
 
     pub fn publish_info(&self, info: &ServerInfo) -> bool {

@@ -70,6 +70,10 @@ pub struct Flags {
     /// longest a finished job stays on the bus, seconds (the count may release it sooner)
     #[arg(long, env = "MODESHAPERD_BUS_RETENTION_S")]
     pub bus_retention_s: Option<f64>,
+    /// start a new generation of status and result writers after this many answers on the
+    /// current one (0: only when a writer has lost track of an instance; see docs/service.md)
+    #[arg(long, env = "MODESHAPERD_BUS_ROTATE_JOBS")]
+    pub bus_rotate_jobs: Option<u64>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -93,6 +97,7 @@ pub struct File {
     pub status_delay_ms: Option<f64>,
     pub bus_retention_jobs: Option<u64>,
     pub bus_retention_s: Option<f64>,
+    pub bus_rotate_jobs: Option<u64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,6 +127,8 @@ pub struct Config {
     pub status_delay_s: f64,
     pub bus_retention_jobs: u64,
     pub bus_retention_s: f64,
+    /// 0: rotate the state writers only when one has lost track of an instance.
+    pub bus_rotate_jobs: u64,
 }
 
 pub const DEFAULT_QUEUE_CAPACITY: u32 = 4096;
@@ -260,6 +267,7 @@ impl Config {
             status_delay_s: status_delay_ms / 1e3,
             bus_retention_jobs,
             bus_retention_s,
+            bus_rotate_jobs: f.bus_rotate_jobs.or(file.bus_rotate_jobs).unwrap_or(0),
         })
     }
 }
@@ -274,6 +282,9 @@ mod tests {
         let flags = Flags { workers: Some(5), ..Flags::default() };
         let c = Config::resolve(flags, file).unwrap();
         assert_eq!((c.server_id.as_str(), c.workers, c.queue_capacity), ("from-file", 5, 7));
+        assert_eq!(c.bus_rotate_jobs, 0, "rotation on a lost instance only, by default");
+        let file: File = toml::from_str("bus_rotate_jobs = 50000").unwrap();
+        assert_eq!(Config::resolve(Flags::default(), file).unwrap().bus_rotate_jobs, 50_000);
         assert_eq!(c.http, Some(DEFAULT_HTTP.parse().unwrap()));
     }
 

@@ -22,6 +22,12 @@ pub struct Metrics {
     pub bus_retained: AtomicU64,
     /// Finished jobs unregistered from the bus (the retention window moved past them).
     pub bus_released: AtomicU64,
+    /// Releases that found a status or result instance the writers had lost track of.
+    pub bus_lost_instances: AtomicU64,
+    /// New generations of status and result writers started.
+    pub bus_rotations: AtomicU64,
+    /// Retired generations of state writers not deleted yet (they still hold retained jobs).
+    pub bus_retired_generations: AtomicU64,
     finished: [AtomicU64; 5],
     rejected: Mutex<BTreeMap<String, u64>>,
     buckets: [AtomicU64; 17],
@@ -86,6 +92,16 @@ impl Metrics {
         );
         let _ = writeln!(out, "# HELP modeshaperd_bus_released_total Finished jobs unregistered from the bus (answered from the store if resubmitted).");
         let _ = writeln!(out, "# TYPE modeshaperd_bus_released_total counter\nmodeshaperd_bus_released_total {}", self.bus_released.load(Relaxed));
+        let _ = writeln!(out, "# HELP modeshaperd_bus_lost_instances_total Releases that found a status or result instance the DDS writers had lost track of (their writers are then rotated).");
+        let _ = writeln!(out, "# TYPE modeshaperd_bus_lost_instances_total counter\nmodeshaperd_bus_lost_instances_total {}", self.bus_lost_instances.load(Relaxed));
+        let _ = writeln!(out, "# HELP modeshaperd_bus_rotations_total New generations of status and result writers started.");
+        let _ = writeln!(out, "# TYPE modeshaperd_bus_rotations_total counter\nmodeshaperd_bus_rotations_total {}", self.bus_rotations.load(Relaxed));
+        gauge(
+            &mut out,
+            "modeshaperd_bus_retired_writer_generations",
+            "Retired generations of status and result writers still holding retained jobs.",
+            self.bus_retired_generations.load(Relaxed),
+        );
         let name = "modeshaperd_job_latency_seconds";
         let _ = writeln!(out, "# HELP {name} Request arrival to reply, queueing and the job store included.\n# TYPE {name} histogram");
         for (i, bound) in BUCKETS.iter().enumerate() {

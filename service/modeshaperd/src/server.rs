@@ -173,20 +173,48 @@ impl Shared {
     }
 
     /// Unregisters the status and result instances of the finished jobs the retention window
-    /// has moved past (at most RELEASE_BATCH per call).
+    /// has moved past (at most RELEASE_BATCH per call); starts a new generation of state
+    /// writers when one has lost track of an instance (or after bus_rotate_jobs answers), and
+    /// deletes retired generations once the window has moved past all they hold.
     fn release_expired(&self) {
         let mut r = self.retention.lock().unwrap();
-        if r.is_empty() {
-            return;
+        let mut lost = false;
+        if !r.is_empty() {
+            let expired = r.expired(Instant::now(), RELEASE_BATCH);
+            for id in &expired {
+                let released = self.bus.release_job(id);
+                if released < 0 {
+                    break; // the bus is stopped
+                }
+                if released != 3 {
+                    // Fast DDS 2.9.1 can lose track of an instance whose sample stays in the
+                    // writer's history for good (server_bus.h): only deleting the writer drops it.
+                    lost = true;
+                    self.metrics.bus_lost_instances.fetch_add(1, Relaxed);
+                    tracing::warn!(job = %id, released, "a state writer lost track of this job's instance; rotating the status and result writers");
+                }
+            }
+            self.metrics.bus_released.fetch_add(expired.len() as u64, Relaxed);
+            self.metrics.bus_retained.store(r.len() as u64, Relaxed);
         }
-        let expired = r.expired(Instant::now(), RELEASE_BATCH);
-        for id in &expired {
-            if self.bus.release_job(id) < 0 {
-                break; // the bus is stopped
+        let every = self.cfg.bus_rotate_jobs;
+        if lost || (every > 0 && r.noted_in_generation() >= every) {
+            match self.bus.rotate_state_writers() {
+                Some(retired) => {
+                    r.rotated(retired, Instant::now());
+                    self.metrics.bus_rotations.fetch_add(1, Relaxed);
+                    tracing::info!(retired, "new generation of status and result writers");
+                }
+                None => tracing::error!("cannot create a new generation of status and result writers; keeping the current one"),
             }
         }
-        self.metrics.bus_released.fetch_add(expired.len() as u64, Relaxed);
-        self.metrics.bus_retained.store(r.len() as u64, Relaxed);
+        if r.retired_generations() > 0 {
+            if let Some(generation) = r.retirable() {
+                let deleted = self.bus.retire_state_writers(generation);
+                tracing::info!(generation, deleted, "retired status and result writers deleted");
+            }
+            self.metrics.bus_retired_generations.store(r.retired_generations() as u64, Relaxed);
+        }
     }
 
     fn reject(&self, req: &Request, reply: Reply) {

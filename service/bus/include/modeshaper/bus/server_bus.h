@@ -106,9 +106,24 @@ int msb_server_publish_info(msb_server* server, const msb_server_info* info);
 /* Unregisters the status and result instances of job_id (16 bytes), so that the writers give
  * their instance entries back once every reader has acknowledged the unregister (KEEP_LAST 1:
  * the unregister replaces the kept sample at once). A later publish registers them again.
- * Returns how many of the two instances were registered and are now unregistered (0..2),
- * -1 after msb_server_stop. */
+ * Tries the current writer generation, then the retired ones. Returns a bit mask: 1 the
+ * status instance, 2 the result instance was registered and is now unregistered; -1 after
+ * msb_server_stop. Less than 3 for a job whose answer was published means a writer has lost
+ * track of the instance while its sample stays in the history (seen with Fast DDS 2.9.1,
+ * about once in 10^5 releases under load: unregister_instance answers PRECONDITION_NOT_MET).
+ * Such a sample can never be removed, and every periodic heartbeat then announces a GAP over
+ * all sequence numbers written since, which readers process one by one: rotate the writers. */
 int msb_server_release_job(msb_server* server, const uint8_t* job_id);
+
+/* Starts a new generation of status and result writers: publishes go to it from now on, the
+ * previous generation is kept (its samples stay readable; msb_server_release_job still finds
+ * them there) until msb_server_retire_state_writers. Returns the retired generation's number,
+ * -1 when the new writers could not be created (the current ones stay) or after stop. */
+int64_t msb_server_rotate_state_writers(msb_server* server);
+
+/* Deletes the retired writer generations numbered <= generation (their remaining samples and
+ * instances with them). Returns how many generations were deleted, -1 after stop. */
+int msb_server_retire_state_writers(msb_server* server, uint64_t generation);
 
 /* Number of job-request readers/writers matched so far (diagnostics). */
 int msb_server_matched_clients(msb_server* server);
