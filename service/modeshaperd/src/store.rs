@@ -20,9 +20,15 @@ use tokio::sync::oneshot;
 use crate::bus::{Reply, State};
 use crate::job::JobId;
 
+/// A rowid table: rows are appended in arrival order, and the random 16-byte job ids live only
+/// in the primary key's small index. (Stores before this were `WITHOUT ROWID`, keyed by the id
+/// itself: every job's row went to a random leaf page, and a row with its result (≈ 2 KB) was
+/// more than such a leaf keeps locally (≈ 1 KB), so each job also took an overflow page — 4.7
+/// KB of file and ≈ 3 random pages written per job; `migrate` converts them.) The index holds
+/// only the open jobs recovery reads; finished rows leave it.
 const SCHEMA: &str = "
 CREATE TABLE IF NOT EXISTS jobs (
-  job_id        BLOB PRIMARY KEY,
+  job_id        BLOB NOT NULL PRIMARY KEY,
   spec_hash     TEXT NOT NULL,
   client_id     TEXT NOT NULL,
   kind          TEXT NOT NULL,
@@ -36,9 +42,33 @@ CREATE TABLE IF NOT EXISTS jobs (
   error_path    TEXT,
   result_json   TEXT,
   wall_time_s   REAL
-) WITHOUT ROWID;
-CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, submitted_at);
+);
+CREATE INDEX IF NOT EXISTS jobs_open ON jobs(submitted_at) WHERE state IN ('queued', 'running');
 ";
+
+const COLUMNS: &str = "job_id, spec_hash, client_id, kind, state, job_json, deadline_s, submitted_at, finished_at, \
+                       error_code, error_message, error_path, result_json, wall_time_s";
+
+/// Converts a store of an earlier server (`jobs` WITHOUT ROWID, index `jobs_by_state`) to the
+/// current schema in one transaction, rows in submission order; returns the rows moved (None:
+/// nothing to do). Servers before this one open the converted store too: same table, columns
+/// and key.
+fn migrate(conn: &Connection) -> rusqlite::Result<Option<usize>> {
+    let sql: Option<String> =
+        conn.query_row("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'jobs'", [], |r| r.get(0)).optional()?;
+    let tx = conn.unchecked_transaction()?;
+    tx.execute_batch("DROP INDEX IF EXISTS jobs_by_state;")?;
+    let mut moved = None;
+    if sql.is_some_and(|s| s.to_ascii_uppercase().contains("WITHOUT ROWID")) {
+        tx.execute_batch("ALTER TABLE jobs RENAME TO jobs_without_rowid;")?;
+        tx.execute_batch(SCHEMA)?;
+        moved = Some(tx.execute(&format!("INSERT INTO jobs ({COLUMNS}) SELECT {COLUMNS} FROM jobs_without_rowid ORDER BY submitted_at"), [])?);
+        tx.execute_batch("DROP TABLE jobs_without_rowid;")?;
+    }
+    tx.execute_batch(SCHEMA)?;
+    tx.commit()?;
+    Ok(moved)
+}
 
 /// Most operations a batch applies in one transaction.
 const MAX_BATCH: usize = 512;
@@ -270,7 +300,9 @@ impl Store {
         conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
         conn.pragma_update(None, "synchronous", if full_sync { "FULL" } else { "NORMAL" }).map_err(err)?;
         conn.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
-        conn.execute_batch(SCHEMA).map_err(err)?;
+        if let Some(rows) = migrate(&conn).map_err(err)? {
+            tracing::info!(rows, store = %path.display(), "job store converted to the rowid schema");
+        }
         // The checkpointer's connection does the checkpoints; the writer never does.
         let checkpointer = Connection::open(path).map_err(err)?;
         checkpointer.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
@@ -461,6 +493,166 @@ mod tests {
         drop(tx);
         assert_eq!(rx.iter().filter(|inserted| *inserted).count(), 200);
         assert!(store.flush_blocking(std::time::Duration::from_secs(10)));
+    }
+
+    /// The schema and index of the stores written before the rowid table.
+    const OLD_SCHEMA: &str = "
+CREATE TABLE jobs (
+  job_id        BLOB PRIMARY KEY,
+  spec_hash     TEXT NOT NULL,
+  client_id     TEXT NOT NULL,
+  kind          TEXT NOT NULL,
+  state         TEXT NOT NULL,
+  job_json      TEXT NOT NULL,
+  deadline_s    REAL NOT NULL,
+  submitted_at  REAL NOT NULL,
+  finished_at   REAL,
+  error_code    TEXT,
+  error_message TEXT,
+  error_path    TEXT,
+  result_json   TEXT,
+  wall_time_s   REAL
+) WITHOUT ROWID;
+CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
+";
+
+    #[tokio::test]
+    async fn a_store_of_an_earlier_server_is_converted_and_keeps_every_job() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("old.db");
+        {
+            let conn = Connection::open(&path).unwrap();
+            conn.pragma_update(None, "journal_mode", "WAL").unwrap();
+            conn.execute_batch(OLD_SCHEMA).unwrap();
+            let ins = "INSERT INTO jobs (job_id, spec_hash, client_id, kind, state, job_json, deadline_s, submitted_at, \
+                       finished_at, error_code, error_message, error_path, result_json, wall_time_s) \
+                       VALUES (?1, ?2, 'c', 'specify', ?3, '{}', 0.0, ?4, ?5, '', '', '', ?6, 0.5)";
+            // Inserted out of submission order: the conversion orders them.
+            conn.execute(ins, params![&[3u8; 16][..], "h3", "queued", 3.0, None::<f64>, None::<String>]).unwrap();
+            conn.execute(ins, params![&[1u8; 16][..], "h1", "succeeded", 1.0, Some(1.5), Some(r#"{"status":"ok"}"#)]).unwrap();
+            conn.execute(ins, params![&[2u8; 16][..], "h2", "running", 2.0, None::<f64>, None::<String>]).unwrap();
+        }
+        let (store, rec) = Store::open(&path, 10, false).unwrap();
+        let unfinished: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
+        assert_eq!(unfinished, vec![2, 3]);
+        assert_eq!(rec.finished.len(), 1);
+        assert_eq!(rec.finished[0].reply.as_ref().unwrap(), &reply());
+        // Resubmissions find the stored jobs; a new id is inserted and its reply recorded.
+        match store.admit(new_job(1, "h"), true).await.unwrap() {
+            Admission::Existing(j) => assert_eq!((j.spec_hash.as_str(), j.state), ("h1", State::Succeeded)),
+            _ => panic!("expected the stored job"),
+        }
+        assert!(matches!(store.admit(new_job(4, "h4"), true).await.unwrap(), Admission::Inserted));
+        let s = store.clone();
+        assert_eq!(tokio::task::spawn_blocking(move || s.finish_blocking(JobId([4; 16]), reply())).await.unwrap(), Ok(true));
+        assert!(store.flush_blocking(std::time::Duration::from_secs(10)));
+        drop(store);
+        let conn = Connection::open(&path).unwrap();
+        let sql: String = conn.query_row("SELECT sql FROM sqlite_master WHERE name = 'jobs'", [], |r| r.get(0)).unwrap();
+        assert!(!sql.contains("WITHOUT ROWID"), "{sql}");
+        let names: Vec<String> = conn
+            .prepare("SELECT name FROM sqlite_master WHERE type IN ('table', 'index') ORDER BY name")
+            .unwrap()
+            .query_map([], |r| r.get(0))
+            .unwrap()
+            .collect::<rusqlite::Result<_>>()
+            .unwrap();
+        assert_eq!(names, vec!["jobs", "jobs_open", "sqlite_autoindex_jobs_1"]);
+        let order: Vec<u8> = conn
+            .prepare("SELECT job_id FROM jobs ORDER BY rowid")
+            .unwrap()
+            .query_map([], |r| r.get::<_, Vec<u8>>(0))
+            .unwrap()
+            .map(|id| id.unwrap()[0])
+            .collect();
+        assert_eq!(order, vec![1, 2, 3, 4]);
+        // Opening again changes nothing.
+        drop(conn);
+        let (_, rec) = Store::open(&path, 10, false).unwrap();
+        assert_eq!((rec.unfinished.len(), rec.finished.len()), (2, 2));
+    }
+
+    #[test]
+    fn the_open_jobs_index_serves_recovery() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.db");
+        drop(Store::open(&path, 10, false).unwrap());
+        let conn = Connection::open(&path).unwrap();
+        let plan: Vec<String> = conn
+            .prepare(&format!("EXPLAIN QUERY PLAN {SELECT} WHERE state IN ('queued', 'running') ORDER BY submitted_at"))
+            .unwrap()
+            .query_map([], |r| r.get::<_, String>(3))
+            .unwrap()
+            .collect::<rusqlite::Result<_>>()
+            .unwrap();
+        assert!(plan.iter().any(|p| p.contains("jobs_open")), "{plan:?}");
+    }
+
+    /// User + system CPU seconds of this process (all threads: the store's, the
+    /// checkpointer's and the caller's).
+    fn process_cpu_s() -> f64 {
+        let stat = std::fs::read_to_string("/proc/self/stat").unwrap();
+        let f: Vec<&str> = stat[stat.rfind(')').unwrap() + 2..].split(' ').collect();
+        (f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap()) / 100.0
+    }
+
+    /// Not a check (nothing timed is asserted): the store's CPU per job in the server's
+    /// pattern — random 16-byte ids, the small job's 209-byte job and 1 435-byte result, the
+    /// admissions of a group and their replies in separate commits, 8 jobs per group.
+    /// `cargo test --release -p modeshaperd store_cost -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn store_cost_per_job() {
+        let jobs: usize = std::env::var("STORE_COST_JOBS").ok().and_then(|v| v.parse().ok()).unwrap_or(40_000);
+        let dir = tempfile::tempdir().unwrap();
+        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
+        let job_json = format!(r#"{{"kind":"simulate","spec":{{"pad":"{}"}}}}"#, "x".repeat(170));
+        let mut result = reply();
+        result.result_json = format!(r#"{{"status":"ok","result":{{"pad":"{}"}}}}"#, "y".repeat(1400));
+        let mut x: u64 = 0x9e3779b97f4a7c15;
+        let mut next_id = || {
+            let mut id = [0u8; 16];
+            for half in id.chunks_mut(8) {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                half.copy_from_slice(&x.to_le_bytes());
+            }
+            JobId(id)
+        };
+        let flush = || assert!(store.flush_blocking(std::time::Duration::from_secs(30)));
+        for phase in 0..2 {
+            let (t0, c0) = (std::time::Instant::now(), process_cpu_s());
+            let n = if phase == 0 { jobs / 4 } else { jobs };
+            for _ in 0..n / 8 {
+                let ids: Vec<JobId> = (0..8).map(|_| next_id()).collect();
+                for id in &ids {
+                    let job = NewJob {
+                        job_id: *id,
+                        spec_hash: "sha256:0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef".into(),
+                        client_id: "service-bench".into(),
+                        kind: "simulate".into(),
+                        job_json: job_json.clone(),
+                        deadline_s: 0.0,
+                    };
+                    store.admit_then(job, true, Box::new(|a| assert!(matches!(a, Ok(Admission::Inserted)))));
+                }
+                flush();
+                for id in ids {
+                    store.finish_then(id, result.clone(), Box::new(|r| assert_eq!(r, Ok(true))));
+                }
+                flush();
+            }
+            let (wall, cpu) = (t0.elapsed().as_secs_f64(), process_cpu_s() - c0);
+            println!(
+                "{}: {n} jobs, {:.1} us CPU per job ({:.1} us wall)",
+                if phase == 0 { "warm-up" } else { "measured" },
+                cpu * 1e6 / n as f64,
+                wall * 1e6 / n as f64
+            );
+        }
+        let size = std::fs::metadata(dir.path().join("s.db")).unwrap().len();
+        println!("database: {:.1} MB", size as f64 / 1e6);
     }
 
     const KILL9_CHILD: &str = "MODESHAPERD_STORE_KILL9_CHILD";
