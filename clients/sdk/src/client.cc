@@ -478,6 +478,62 @@ bool Client::WaitForServers(std::size_t count, std::chrono::milliseconds timeout
   });
 }
 
+namespace {
+
+// The top-level "kind" string of a job document, "" when the text is not a JSON object or its
+// kind is not a string (the server then answers with its typed error). One SAX pass that
+// builds nothing (a DOM parse of the whole job was ~5 % of a small job's client CPU); as the
+// DOM parse did, the whole text must be valid JSON, and a repeated key counts by its last value.
+struct KindSax : nlohmann::json_sax<nlohmann::json> {
+  int depth = 0;
+  bool top_object = false, at_kind = false;
+  std::string kind;
+  bool Value(const string_t* s) {
+    if (depth == 1 && at_kind) kind = s != nullptr ? *s : std::string();
+    if (depth == 1) at_kind = false;
+    return true;
+  }
+  bool null() override { return Value(nullptr); }
+  bool boolean(bool) override { return Value(nullptr); }
+  bool number_integer(number_integer_t) override { return Value(nullptr); }
+  bool number_unsigned(number_unsigned_t) override { return Value(nullptr); }
+  bool number_float(number_float_t, const string_t&) override { return Value(nullptr); }
+  bool string(string_t& s) override { return Value(&s); }
+  bool binary(binary_t&) override { return Value(nullptr); }
+  bool start_object(std::size_t) override {
+    if (depth == 0) top_object = true;
+    Value(nullptr);  // a nested value under "kind" is not a string
+    ++depth;
+    return true;
+  }
+  bool key(string_t& k) override {
+    if (depth == 1) at_kind = k == "kind";
+    return true;
+  }
+  bool end_object() override {
+    --depth;
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    Value(nullptr);
+    ++depth;
+    return true;
+  }
+  bool end_array() override {
+    --depth;
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
+};
+
+}  // namespace
+
+std::string TopLevelKind(const std::string& job_json) {
+  KindSax sax;
+  const bool ok = nlohmann::json::sax_parse(job_json, &sax, nlohmann::json::input_format_t::json, /*strict=*/true);
+  return ok && sax.top_object ? sax.kind : std::string();
+}
+
 Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
   Job job;
   job.client_ = this;
@@ -490,11 +546,7 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
     job.pending_->promise.set_value(LocalError(job.id_, code, path, msg));
     return job;
   };
-  const nlohmann::json parsed = nlohmann::json::parse(job_json, nullptr, false);
-  std::string kind;
-  if (!parsed.is_discarded() && parsed.is_object() && parsed.contains("kind") && parsed["kind"].is_string()) {
-    kind = parsed["kind"].get<std::string>();
-  }
+  const std::string kind = TopLevelKind(job_json);
   // Pick (or check) the target among live, matched servers; wait for discovery up to the limit.
   std::string target = options.target;
   {

@@ -25,6 +25,9 @@ using JobId = std::array<std::uint8_t, 16>;
 std::string ToHex(const JobId& id);
 std::optional<JobId> ParseJobId(const std::string& hex);
 JobId NewJobId();
+// The top-level "kind" of a job document, "" if the text is not a JSON object with a string
+// kind (what Submit sends as the request's kind).
+std::string TopLevelKind(const std::string& job_json);
 
 enum class JobState { kUnset, kQueued, kRunning, kSucceeded, kFailed, kCancelled, kTimedOut, kRejected };
 const char* ToString(JobState s);
