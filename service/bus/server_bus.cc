@@ -8,10 +8,10 @@
 // unregister_instance called from the reception callback, see clients/sdk/src/client.cc).
 //   job_status   writer, keyed TRANSIENT_LOCAL state
 //   job_result   writer, keyed TRANSIENT_LOCAL state, related_sample_identity = the request's
-// The status and result writers come in generations (msb_server_rotate_state_writers): a
-// retired pair stays until the host has released the jobs it holds, then is deleted, which
-// is the only way to drop a sample that Fast DDS 2.9.1 no longer lets be unregistered (see
-// server_bus.h).
+// The status and result writers come in generations (msb_server_rotate_state_writers): the
+// host retires the current pair after a number of answers, the next pair (created one
+// rotation ahead, so readers have matched it) takes over, and a retired pair is deleted with
+// every instance it holds once the host's retention window has moved past it (server_bus.h).
 //   server_info  writer, liveliness AUTOMATIC
 #include "modeshaper/bus/server_bus.h"
 
@@ -100,7 +100,8 @@ struct msb_server {
     std::uint64_t generation = 0;
   };
   StateWriters state;                 // publishes go here
-  std::vector<StateWriters> retired;  // older generations, until the host retires them
+  StateWriters next;                  // the following generation, created ahead (or empty)
+  std::vector<StateWriters> retired;  // older generations, until the host deletes them
   fdds::DataWriter* info_writer = nullptr;
   std::mutex info_mu;  // ServerInfo samples are assembled from several host threads
   // Publishes and releases hold it shared; msb_server_stop and the writer rotation and
@@ -212,7 +213,11 @@ bool Build(msb_server* s, std::string* why) {
   using modeshaper::bus::kServerInfoWriterProfile;
   s->status_topic = status;
   s->result_topic = result;
-  const bool state = MakeStateWriters(s, &s->state);
+  bool state = MakeStateWriters(s, &s->state);
+  if (state) {
+    state = MakeStateWriters(s, &s->next);
+    s->next.generation = 1;
+  }
   s->info_writer = s->publisher->create_datawriter_with_profile(info, kServerInfoWriterProfile);
   if (!state || !s->info_writer) {
     *why = "cannot create the status, result and server-info writers (check the profiles)";
@@ -315,39 +320,26 @@ int msb_server_publish_info(msb_server* s, const msb_server_info* in) {
   return s->info_writer->write(&m) ? 0 : -1;
 }
 
-int msb_server_release_job(msb_server* s, const std::uint8_t* job_id) {
-  std::shared_lock<std::shared_mutex> alive(s->entities_mu);
-  if (s->deleted) return -1;
-  // Key-only unregister samples: readers that content-filter on client_id (the SDK's
-  // MODESHAPER_CLIENT_ID filter) let them pass, as the payload holds no client_id.
-  modeshaper::bus::JobStatus status;
-  SetId(&status.job_id(), job_id);
-  modeshaper::bus::JobResult result;
-  SetId(&result.job_id(), job_id);
-  // The current generation first; a job answered just before a rotation is on a retired one.
-  int released = 0;
-  auto release = [&](const msb_server::StateWriters& w) {
-    if (!(released & 1) && w.status->unregister_instance(&status, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) released |= 1;
-    if (!(released & 2) && w.result->unregister_instance(&result, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) released |= 2;
-  };
-  release(s->state);
-  for (auto it = s->retired.rbegin(); it != s->retired.rend() && released != 3; ++it) release(*it);
-  return released;
-}
-
 std::int64_t msb_server_rotate_state_writers(msb_server* s) {
   std::unique_lock<std::shared_mutex> lock(s->entities_mu);
   if (s->deleted) return -1;
-  msb_server::StateWriters next;
   try {
-    if (!MakeStateWriters(s, &next)) return -1;
+    if (s->next.status == nullptr && !MakeStateWriters(s, &s->next)) return -1;
   } catch (const std::exception&) {
     return -1;
   }
-  next.generation = s->state.generation + 1;
+  s->next.generation = s->state.generation + 1;
   s->retired.push_back(s->state);
-  s->state = next;
-  return static_cast<std::int64_t>(s->retired.back().generation);
+  s->state = s->next;
+  s->next = {};
+  // Created now, used at the next rotation: by then the readers have matched it. Failing
+  // here only means that the next rotation creates its writers itself.
+  try {
+    if (MakeStateWriters(s, &s->next)) s->next.generation = s->state.generation + 1;
+  } catch (const std::exception&) {
+    s->next = {};
+  }
+  return static_cast<std::int64_t>(s->state.generation);
 }
 
 int msb_server_retire_state_writers(msb_server* s, std::uint64_t generation) {

@@ -188,77 +188,46 @@ def test_late_joining_client_still_gets_its_result(env):
     assert json.loads(r.stdout)["status"] == "ok"
 
 
-def test_bus_retention_releases_old_jobs_and_the_store_still_answers_them(env):
-    # A window of 5 finished jobs: the older ones are unregistered from the bus (their DDS
-    # instances freed), a late joiner reads only the window, and a resubmission of an older id
-    # is answered from the store (republished, registered again), not recomputed.
+def test_bus_retention_by_writer_generations_and_the_store_answers_older_jobs(env):
+    # bus_retention_jobs = 5 answers per writer generation. Generation 0 holds jobs 0-4,
+    # 1 jobs 5-9, 2 the rest. Generation 0 is deleted (its DDS instances with it) once 5
+    # answers came after it and 1 s passed; a late joiner then reads only the newer jobs, and a
+    # resubmission of an older id is answered from the store (published again, not recomputed).
     srv = env.server("s1", bus_retention_jobs=5)
     path = env.write("job.json", small_job())
-    ids = [f"{0x40 + i:02x}" * 16 for i in range(8)]
+    ids = [f"{0x40 + i:02x}" * 16 for i in range(12)]
     first = {}
     for job_id in ids:
         rc, doc, err = submit(env, path, "--id", job_id)
         assert rc == 0, err
         first[job_id] = doc
-    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 3, 30, "3 jobs released from the bus")
-    assert metric(srv.http, "modeshaperd_bus_retained_jobs") == 5
-    # Inside the window: a new client reads the durable result from the bus alone.
-    r = env.cli("status", ids[-1], "--wait", "30", "--compact")
-    assert r.returncode == 0, r.stderr
-    assert json.loads(r.stdout) == first[ids[-1]]
-    # Outside it: nothing on the bus (a kept sample would arrive within milliseconds of matching).
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 5, 30, "generation 0 deleted")
+    assert metric(srv.http, "modeshaperd_bus_rotations_total") == 2
+    assert metric(srv.http, "modeshaperd_bus_retired_writer_generations") == 1
+    assert metric(srv.http, "modeshaperd_bus_retained_jobs") == 7
+    # A retired generation (job 5) and the current one (job 11) still serve late joiners.
+    for job_id in (ids[5], ids[11]):
+        r = env.cli("status", job_id, "--wait", "30", "--compact")
+        assert r.returncode == 0 and json.loads(r.stdout) == first[job_id], (job_id, r.returncode, r.stdout, r.stderr)
+    # Deleted with generation 0: nothing on the bus (a kept sample would arrive within
+    # milliseconds of matching).
     r = env.cli("status", ids[0], "--wait", "3", "--compact")
     assert r.returncode != 0 and "no server knows job" in r.stderr, (r.returncode, r.stdout, r.stderr)
     # Resubmitted: the stored result, not recomputed, and on the bus again.
     rc, doc, err = submit(env, path, "--id", ids[0])
     assert rc == 0 and doc == first[ids[0]], (rc, doc, err)
     assert metric(srv.http, "modeshaperd_store_hits_total") == 1
-    assert metric(srv.http, 'modeshaperd_jobs_total{state="succeeded"}') == 8  # each computed once
+    assert metric(srv.http, 'modeshaperd_jobs_total{state="succeeded"}') == 12  # each computed once
     r = env.cli("status", ids[0], "--wait", "30", "--compact")
     assert r.returncode == 0 and json.loads(r.stdout) == first[ids[0]], (r.returncode, r.stdout, r.stderr)
-    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 4, 30, "the window to move past one more job")
-    # The server stays healthy and runs new jobs.
-    assert json.loads(http_get(srv.http, "/healthz"))["status"] == "serving"
-    rc, doc, err = submit(env, path, "--id", "4f" * 16)
-    assert rc == 0 and doc["status"] == "ok", err
-    assert srv.poll() is None
-
-
-def test_state_writer_generations_rotate_and_retire_without_losing_an_answer(env):
-    # A new generation of status and result writers every 3 answers (bus_rotate_jobs; the
-    # server also rotates by itself when a writer loses track of an instance), a window of 5.
-    # Jobs answered on a retired generation stay readable until the window moves past them;
-    # then that generation is deleted. Every release finds its instances (none lost).
-    srv = env.server("s1", bus_retention_jobs=5, bus_rotate_jobs=3)
-    path = env.write("job.json", small_job())
-    ids = [f"{0x60 + i:02x}" * 16 for i in range(10)]
-    first = {}
-    for job_id in ids:
+    # Two more answers fill generation 2: it retires, and generation 1 (5 answers after it) goes.
+    for job_id in ("4e" * 16, "4f" * 16):
         rc, doc, err = submit(env, path, "--id", job_id)
-        assert rc == 0, err
-        first[job_id] = doc
-    # Generations: 0 holds jobs 0-2, 1 jobs 3-5, 2 jobs 6-8, 3 (current) job 9.
-    wait_for(lambda: metric(srv.http, "modeshaperd_bus_rotations_total") == 3, 30, "3 rotations")
-    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 5, 30, "5 jobs released from the bus")
-    # Jobs 0-4 released: generation 0 is empty and deleted; 1 (job 5) and 2 remain.
-    wait_for(lambda: metric(srv.http, "modeshaperd_bus_retired_writer_generations") == 2, 30, "generation 0 deleted")
-    assert metric(srv.http, "modeshaperd_bus_lost_instances_total") == 0
-    # A late joiner reads answers held by a retired generation and by the current one.
-    for job_id in (ids[5], ids[7], ids[9]):
-        r = env.cli("status", job_id, "--wait", "30", "--compact")
-        assert r.returncode == 0 and json.loads(r.stdout) == first[job_id], (job_id, r.returncode, r.stdout, r.stderr)
-    r = env.cli("status", ids[1], "--wait", "3", "--compact")
+        assert rc == 0 and doc["status"] == "ok", err
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 10, 30, "generation 1 deleted")
+    assert metric(srv.http, "modeshaperd_bus_rotations_total") == 3
+    r = env.cli("status", ids[5], "--wait", "3", "--compact")
     assert r.returncode != 0 and "no server knows job" in r.stderr, (r.returncode, r.stdout, r.stderr)
-    # Resubmitted: answered from the store on the current generation.
-    rc, doc, err = submit(env, path, "--id", ids[1])
-    assert rc == 0 and doc == first[ids[1]], (rc, doc, err)
-    assert metric(srv.http, 'modeshaperd_jobs_total{state="succeeded"}') == 10
-    # The window moves on (the resubmission pushes job 5 out): generation 1 is deleted too.
-    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") == 6, 30, "one more job released")
-    wait_for(lambda: metric(srv.http, "modeshaperd_bus_retired_writer_generations") == 1, 30, "generation 1 deleted")
-    assert metric(srv.http, "modeshaperd_bus_lost_instances_total") == 0
-    r = env.cli("status", ids[7], "--wait", "30", "--compact")
-    assert r.returncode == 0 and json.loads(r.stdout) == first[ids[7]], (r.returncode, r.stdout, r.stderr)
     assert json.loads(http_get(srv.http, "/healthz"))["status"] == "serving"
     assert srv.poll() is None
 

@@ -93,7 +93,6 @@ mod ffi {
         pub fn msb_server_publish_status(server: *mut Server, status: *const Status) -> c_int;
         pub fn msb_server_publish_result(server: *mut Server, result: *const JobResult) -> c_int;
         pub fn msb_server_publish_info(server: *mut Server, info: *const ServerInfo) -> c_int;
-        pub fn msb_server_release_job(server: *mut Server, job_id: *const u8) -> c_int;
         pub fn msb_server_rotate_state_writers(server: *mut Server) -> i64;
         pub fn msb_server_retire_state_writers(server: *mut Server, generation: u64) -> c_int;
         pub fn msb_server_stop(server: *mut Server);
@@ -310,15 +309,9 @@ impl Bus {
         unsafe { ffi::msb_server_publish_result(self.raw.as_ptr(), &r) == 0 }
     }
 
-    /// Unregisters the job's status and result instances (see `retention`), in the current
-    /// writer generation or a retired one: bit 1 the status, bit 2 the result instance was
-    /// released (3 = both), or -1 once stopped.
-    pub fn release_job(&self, id: &JobId) -> i32 {
-        unsafe { ffi::msb_server_release_job(self.raw.as_ptr(), id.0.as_ptr()) }
-    }
-
-    /// Starts a new generation of status and result writers (see server_bus.h); the retired
-    /// generation's number, or None when the new writers could not be created.
+    /// Starts the next generation of status and result writers (see server_bus.h and
+    /// `retention`); the new current generation's number, or None when the writers could not
+    /// be created (the current ones stay).
     pub fn rotate_state_writers(&self) -> Option<u64> {
         let g = unsafe { ffi::msb_server_rotate_state_writers(self.raw.as_ptr()) };
         (g >= 0).then_some(g as u64)

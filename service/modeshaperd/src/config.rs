@@ -63,17 +63,13 @@ pub struct Flags {
     /// a job that ends sooner publishes only its final status (0: publish every state at once)
     #[arg(long, env = "MODESHAPERD_STATUS_DELAY_MS")]
     pub status_delay_ms: Option<f64>,
-    /// finished jobs whose status and result instances stay registered on the bus (late
-    /// joiners read them from there; older ones are answered from the store on resubmission)
+    /// finished jobs kept on the bus at least (answers per writer generation; late joiners
+    /// read them from there, older ones are answered from the store on resubmission)
     #[arg(long, env = "MODESHAPERD_BUS_RETENTION_JOBS")]
     pub bus_retention_jobs: Option<u64>,
     /// longest a finished job stays on the bus, seconds (the count may release it sooner)
     #[arg(long, env = "MODESHAPERD_BUS_RETENTION_S")]
     pub bus_retention_s: Option<f64>,
-    /// start a new generation of status and result writers after this many answers on the
-    /// current one (0: only when a writer has lost track of an instance; see docs/service.md)
-    #[arg(long, env = "MODESHAPERD_BUS_ROTATE_JOBS")]
-    pub bus_rotate_jobs: Option<u64>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -97,7 +93,6 @@ pub struct File {
     pub status_delay_ms: Option<f64>,
     pub bus_retention_jobs: Option<u64>,
     pub bus_retention_s: Option<f64>,
-    pub bus_rotate_jobs: Option<u64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,8 +122,6 @@ pub struct Config {
     pub status_delay_s: f64,
     pub bus_retention_jobs: u64,
     pub bus_retention_s: f64,
-    /// 0: rotate the state writers only when one has lost track of an instance.
-    pub bus_rotate_jobs: u64,
 }
 
 pub const DEFAULT_QUEUE_CAPACITY: u32 = 4096;
@@ -139,10 +132,10 @@ pub const DEFAULT_HTTP: &str = "127.0.0.1:9464";
 pub const DEFAULT_SHUTDOWN_GRACE_S: f64 = 10.0;
 pub const DEFAULT_REPUBLISH_LIMIT: u64 = 10_000;
 pub const DEFAULT_STATUS_DELAY_MS: f64 = 5.0;
-/// Well below the state profiles' max_instances (200 000 per writer) minus the jobs in flight;
-/// small because each unregister costs Fast DDS 2.9.1 a linear search of the writer history
-/// (one kept sample per retained job; docs/benchmarks.md, "service", bus retention).
-pub const DEFAULT_BUS_RETENTION_JOBS: u64 = 1_000;
+/// Answers per writer generation (the bus keeps at least this many, up to about twice that;
+/// `retention`). Well below the state profiles' max_instances (200 000 per writer) minus the
+/// jobs in flight; at 5 000 jobs/s a generation lasts 2 s.
+pub const DEFAULT_BUS_RETENTION_JOBS: u64 = 10_000;
 pub const MAX_BUS_RETENTION_JOBS: u64 = 150_000;
 pub const DEFAULT_BUS_RETENTION_S: f64 = 3600.0;
 
@@ -267,7 +260,6 @@ impl Config {
             status_delay_s: status_delay_ms / 1e3,
             bus_retention_jobs,
             bus_retention_s,
-            bus_rotate_jobs: f.bus_rotate_jobs.or(file.bus_rotate_jobs).unwrap_or(0),
         })
     }
 }
@@ -282,9 +274,6 @@ mod tests {
         let flags = Flags { workers: Some(5), ..Flags::default() };
         let c = Config::resolve(flags, file).unwrap();
         assert_eq!((c.server_id.as_str(), c.workers, c.queue_capacity), ("from-file", 5, 7));
-        assert_eq!(c.bus_rotate_jobs, 0, "rotation on a lost instance only, by default");
-        let file: File = toml::from_str("bus_rotate_jobs = 50000").unwrap();
-        assert_eq!(Config::resolve(Flags::default(), file).unwrap().bus_rotate_jobs, 50_000);
         assert_eq!(c.http, Some(DEFAULT_HTTP.parse().unwrap()));
     }
 

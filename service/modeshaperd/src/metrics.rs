@@ -18,12 +18,10 @@ pub struct Metrics {
     pub running: AtomicU64,
     pub received: AtomicU64,
     pub store_hits: AtomicU64,
-    /// Finished jobs whose status/result instances are registered on the bus.
+    /// Answers held on the bus (current and retired writer generations).
     pub bus_retained: AtomicU64,
-    /// Finished jobs unregistered from the bus (the retention window moved past them).
+    /// Answers whose writer generation was deleted (the retention window moved past them).
     pub bus_released: AtomicU64,
-    /// Releases that found a status or result instance the writers had lost track of.
-    pub bus_lost_instances: AtomicU64,
     /// New generations of status and result writers started.
     pub bus_rotations: AtomicU64,
     /// Retired generations of state writers not deleted yet (they still hold retained jobs).
@@ -90,10 +88,8 @@ impl Metrics {
             "Finished jobs whose status and result are kept on the bus (bus_retention_jobs, bus_retention_s).",
             self.bus_retained.load(Relaxed),
         );
-        let _ = writeln!(out, "# HELP modeshaperd_bus_released_total Finished jobs unregistered from the bus (answered from the store if resubmitted).");
+        let _ = writeln!(out, "# HELP modeshaperd_bus_released_total Answers removed from the bus with their writer generation (answered from the store if resubmitted).");
         let _ = writeln!(out, "# TYPE modeshaperd_bus_released_total counter\nmodeshaperd_bus_released_total {}", self.bus_released.load(Relaxed));
-        let _ = writeln!(out, "# HELP modeshaperd_bus_lost_instances_total Releases that found a status or result instance the DDS writers had lost track of (their writers are then rotated).");
-        let _ = writeln!(out, "# TYPE modeshaperd_bus_lost_instances_total counter\nmodeshaperd_bus_lost_instances_total {}", self.bus_lost_instances.load(Relaxed));
         let _ = writeln!(out, "# HELP modeshaperd_bus_rotations_total New generations of status and result writers started.");
         let _ = writeln!(out, "# TYPE modeshaperd_bus_rotations_total counter\nmodeshaperd_bus_rotations_total {}", self.bus_rotations.load(Relaxed));
         gauge(

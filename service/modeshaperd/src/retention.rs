@@ -1,136 +1,140 @@
-//! Bounded bus retention of finished jobs.
+//! Bounded bus retention of finished jobs, by writer generations.
 //!
 //! Every finished job's status and result are keyed TRANSIENT_LOCAL instances (KEEP_LAST 1),
 //! and a Fast DDS writer gives an instance entry back only when the instance is unregistered
-//! (and every reader has acknowledged that); the state profiles allow 200 000 instances, so a
-//! server that never unregisters stops publishing new jobs after 200 000 of them. The
-//! retention window keeps the last `max_jobs` finished jobs (and none older than `max_age`)
-//! registered; older ones are unregistered and answered from the job store when resubmitted.
+//! (and every reader has acknowledged that) or when the writer is deleted; the state profiles
+//! allow 200 000 instances, so a server that never gives them back stops publishing new jobs
+//! after 200 000 of them. Unregistering each job costs Fast DDS 2.9.1 two more samples per job,
+//! a linear search of the writer history per acknowledged unregister, GAPs for the holes the
+//! removed samples leave, and now and then an instance it loses track of while its sample
+//! stays in the history for good (docs/benchmarks.md, "service": about a quarter of the CPU per
+//! job, and the long-run slow phase). So the server unregisters nothing: answers go to the
+//! current *generation* of status and result writers (server_bus.h); after `max_jobs` answers
+//! (or once its first answer is `max_age` old) the generation is retired and the next one,
+//! created in advance, takes over; a retired generation is deleted, with all its instances,
+//! once `max_jobs` answers have been noted after its retirement (the newest `max_jobs` answers
+//! all live in newer generations) or its last answer is `max_age` old — and never sooner than
+//! `hold` after its last answer, so that readers have acknowledged what it holds.
 //!
-//! The caller notes a job *before* writing its final status and result, and releases jobs
-//! while holding the same lock: a write that races a release therefore either comes after the
-//! unregister (and registers the instance again, noted anew) or is seen by the release as a
-//! newer generation (and the job is kept). A job is never released sooner than `hold` after
-//! its last answer was written: the unregister replaces the kept sample in the writer
-//! (KEEP_LAST 1), so an answer not yet acknowledged by a reader would be lost to it.
-//!
-//! The window also decides when a retired generation of state writers (server_bus.h,
-//! msb_server_rotate_state_writers) may be deleted: once no job noted before its retirement is
-//! retained, every answer it held has left the window.
-use std::collections::{HashMap, VecDeque};
+//! The bus therefore keeps at least the newest `max_jobs` answers (up to about twice that).
+//! Older jobs are answered from the job store when resubmitted (and noted again, on the current
+//! generation). The caller notes an answer before writing it; a rotation between the note and
+//! the write only moves the write to the newer generation.
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use crate::job::JobId;
-
-/// Shortest time between a job's last answer and its unregister (answers are acknowledged
-/// within ~15 ms on loopback: heartbeat 10 ms plus the reader's response delay).
+/// Shortest time between a generation's last answer and its deletion (answers are
+/// acknowledged within ~15 ms on loopback: heartbeat 10 ms plus the reader's response delay).
 pub const HOLD: Duration = Duration::from_secs(1);
 
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Generation {
+    number: u64,
+    answers: u64,
+    first: Option<Instant>,
+    last: Option<Instant>,
+    /// Answers noted on newer generations since this one was retired.
+    answers_after: u64,
+}
+
+impl Generation {
+    fn new(number: u64) -> Generation {
+        Generation { number, answers: 0, first: None, last: None, answers_after: 0 }
+    }
+}
+
+/// What the caller should do with the writers now (`Retention::due`).
+#[derive(Debug, Default, PartialEq, Eq)]
+pub struct Due {
+    /// Retire the current generation and start the next.
+    pub rotate: bool,
+    /// Delete the retired generations numbered up to this one.
+    pub delete_up_to: Option<u64>,
+}
+
 pub struct Retention {
-    max_jobs: usize,
+    max_jobs: u64,
     max_age: Duration,
     hold: Duration,
-    /// (job, generation, when noted), oldest first; entries of superseded generations are
-    /// skipped when they reach the front.
-    order: VecDeque<(JobId, u64, Instant)>,
-    /// The latest generation of every retained job.
-    latest: HashMap<JobId, u64>,
-    generation: u64,
-    /// Answers noted since the current writer generation started.
-    noted_in_generation: u64,
-    /// Retired writer generations and when they were retired, oldest first.
-    retired: VecDeque<(u64, Instant)>,
+    current: Generation,
+    /// Retired generations, oldest first.
+    retired: VecDeque<Generation>,
+    /// Answers in generations deleted so far.
+    deleted_answers: u64,
 }
 
 impl Retention {
     pub fn new(max_jobs: usize, max_age: Duration, hold: Duration) -> Retention {
         Retention {
-            max_jobs,
+            max_jobs: max_jobs.max(1) as u64,
             max_age,
             hold,
-            order: VecDeque::new(),
-            latest: HashMap::new(),
-            generation: 0,
-            noted_in_generation: 0,
+            current: Generation::new(0),
             retired: VecDeque::new(),
+            deleted_answers: 0,
         }
     }
 
-    /// The job's final answer is about to be (re)published.
-    pub fn note(&mut self, id: JobId, now: Instant) {
-        self.generation += 1;
-        self.latest.insert(id, self.generation);
-        self.order.push_back((id, self.generation, now));
-        self.noted_in_generation += 1;
+    /// A job's final answer is about to be (re)published on the current generation.
+    pub fn note(&mut self, now: Instant) {
+        let g = &mut self.current;
+        g.answers += 1;
+        g.first.get_or_insert(now);
+        g.last = Some(now);
+        for r in &mut self.retired {
+            r.answers_after += 1;
+        }
     }
 
-    /// Answers noted since the last `rotated` (or the start).
-    pub fn noted_in_generation(&self) -> u64 {
-        self.noted_in_generation
+    /// Answers held on the bus (current and retired generations).
+    pub fn len(&self) -> u64 {
+        self.current.answers + self.retired.iter().map(|g| g.answers).sum::<u64>()
     }
 
-    /// The state writers of `retired_generation` were replaced by new ones at `now`.
-    pub fn rotated(&mut self, retired_generation: u64, now: Instant) {
-        self.retired.push_back((retired_generation, now));
-        self.noted_in_generation = 0;
+    /// Answers whose generation has been deleted.
+    pub fn deleted_answers(&self) -> u64 {
+        self.deleted_answers
     }
 
-    /// Retired writer generations waiting for their jobs to leave the window.
+    /// Retired generations not deleted yet.
     pub fn retired_generations(&self) -> usize {
         self.retired.len()
     }
 
-    /// The newest retired writer generation that holds no retained answer any more (no job
-    /// noted before its retirement is still in the window), with the older ones: delete the
-    /// generations up to it. None while each still holds one.
-    pub fn retirable(&mut self) -> Option<u64> {
-        while let Some(&(id, generation, _)) = self.order.front() {
-            if self.latest.get(&id) == Some(&generation) {
-                break;
-            }
-            self.order.pop_front(); // superseded: a newer entry follows
-        }
-        let oldest = self.order.front().map(|&(_, _, at)| at);
-        let mut out = None;
-        while let Some(&(generation, at)) = self.retired.front() {
-            if oldest.is_some_and(|noted| noted < at) {
-                break;
-            }
-            self.retired.pop_front();
-            out = Some(generation);
-        }
-        out
+    /// The number of the generation answers go to now.
+    pub fn current_generation(&self) -> u64 {
+        self.current.number
     }
 
-    /// Jobs currently retained on the bus.
-    pub fn len(&self) -> usize {
-        self.latest.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.latest.is_empty()
-    }
-
-    /// Removes and returns (at most `limit`) jobs to unregister now: the oldest while more
-    /// than `max_jobs` are retained or the oldest is older than `max_age`, never one noted
-    /// less than `hold` ago.
-    pub fn expired(&mut self, now: Instant, limit: usize) -> Vec<JobId> {
-        let mut out = Vec::new();
-        while out.len() < limit {
-            let Some(&(id, generation, at)) = self.order.front() else { break };
-            if self.latest.get(&id) != Some(&generation) {
-                self.order.pop_front(); // republished since: a newer entry follows
-                continue;
+    /// Whether the current generation is full or too old, and which retired ones may go.
+    pub fn due(&self, now: Instant) -> Due {
+        let c = &self.current;
+        let rotate = c.answers >= self.max_jobs || c.first.is_some_and(|t| now.saturating_duration_since(t) >= self.max_age);
+        let mut delete_up_to = None;
+        for g in &self.retired {
+            let since_last = g.last.map_or(Duration::MAX, |t| now.saturating_duration_since(t));
+            if since_last < self.hold || (g.answers_after < self.max_jobs && since_last < self.max_age) {
+                break; // and so are the newer ones
             }
-            let age = now.saturating_duration_since(at);
-            if age < self.hold || (self.latest.len() <= self.max_jobs && age < self.max_age) {
-                break;
-            }
-            self.order.pop_front();
-            self.latest.remove(&id);
-            out.push(id);
+            delete_up_to = Some(g.number);
         }
-        out
+        Due { rotate, delete_up_to }
+    }
+
+    /// The writers rotated: `retired` (the former current generation's number) is retired and
+    /// `next` takes the answers from now on.
+    pub fn rotated(&mut self, retired: u64, next: u64) {
+        let mut old = std::mem::replace(&mut self.current, Generation::new(next));
+        old.number = retired;
+        self.retired.push_back(old);
+    }
+
+    /// The retired generations numbered up to `number` were deleted.
+    pub fn deleted(&mut self, number: u64) {
+        while self.retired.front().is_some_and(|g| g.number <= number) {
+            let g = self.retired.pop_front().unwrap();
+            self.deleted_answers += g.answers;
+        }
     }
 }
 
@@ -138,85 +142,61 @@ impl Retention {
 mod tests {
     use super::*;
 
-    fn id(n: u8) -> JobId {
-        JobId([n; 16])
+    fn ms(t0: Instant, n: u64) -> Instant {
+        t0 + Duration::from_millis(n)
     }
 
     #[test]
-    fn keeps_the_newest_jobs_and_releases_the_oldest_once_held() {
+    fn a_full_generation_rotates_and_goes_once_the_window_and_the_hold_have_passed() {
         let t0 = Instant::now();
         let mut r = Retention::new(3, Duration::from_secs(3600), Duration::from_secs(1));
-        for n in 0..5 {
-            r.note(id(n), t0);
+        for n in 0..2 {
+            r.note(ms(t0, n));
         }
-        assert!(r.expired(t0 + Duration::from_millis(500), 100).is_empty(), "not held long enough");
-        assert_eq!(r.expired(t0 + Duration::from_secs(1), 100), vec![id(0), id(1)]);
-        assert_eq!(r.len(), 3);
-        assert!(r.expired(t0 + Duration::from_secs(100), 100).is_empty());
+        assert_eq!(r.due(ms(t0, 10)), Due::default(), "2 of 3 answers");
+        r.note(ms(t0, 2));
+        assert_eq!(r.due(ms(t0, 10)), Due { rotate: true, delete_up_to: None });
+        r.rotated(0, 1);
+        assert_eq!((r.len(), r.retired_generations(), r.current_generation()), (3, 1, 1));
+        r.note(ms(t0, 20));
+        r.note(ms(t0, 21));
+        assert_eq!(r.due(ms(t0, 5000)).delete_up_to, None, "only 2 answers after its retirement");
+        r.note(ms(t0, 22));
+        assert_eq!(r.due(ms(t0, 500)), Due { rotate: true, delete_up_to: None }, "held 1 s after its last answer");
+        assert_eq!(r.due(ms(t0, 1002)), Due { rotate: true, delete_up_to: Some(0) });
+        r.deleted(0);
+        assert_eq!((r.len(), r.deleted_answers(), r.retired_generations()), (3, 3, 0));
     }
 
     #[test]
-    fn a_republished_job_moves_to_the_back_of_the_window() {
+    fn the_age_limit_rotates_a_quiet_generation_and_deletes_an_old_one() {
+        let t0 = Instant::now();
+        let mut r = Retention::new(1000, Duration::from_secs(10), Duration::from_secs(1));
+        r.note(t0);
+        assert!(!r.due(t0 + Duration::from_secs(9)).rotate);
+        assert!(r.due(t0 + Duration::from_secs(10)).rotate);
+        r.rotated(0, 1);
+        assert_eq!(r.due(t0 + Duration::from_secs(11)), Due { rotate: false, delete_up_to: Some(0) });
+        // An empty generation never rotates on age, and an empty retired one goes at once.
+        let mut e = Retention::new(1000, Duration::from_secs(10), Duration::from_secs(1));
+        assert!(!e.due(t0 + Duration::from_secs(100)).rotate);
+        e.rotated(4, 5);
+        assert_eq!(e.due(t0).delete_up_to, Some(4));
+    }
+
+    #[test]
+    fn generations_go_oldest_first_and_a_newer_one_waits_for_its_own_window() {
         let t0 = Instant::now();
         let mut r = Retention::new(2, Duration::from_secs(3600), Duration::from_secs(1));
-        r.note(id(1), t0);
-        r.note(id(2), t0);
-        r.note(id(1), t0 + Duration::from_secs(5)); // resubmitted, answered again
-        r.note(id(3), t0 + Duration::from_secs(5));
-        assert_eq!(r.expired(t0 + Duration::from_secs(6), 100), vec![id(2)]);
-        assert_eq!(r.len(), 2);
-        // the republished answer is held again from its own write
-        r.note(id(4), t0 + Duration::from_secs(6));
-        assert!(r.expired(t0 + Duration::from_millis(5500), 100).is_empty());
-        assert_eq!(r.expired(t0 + Duration::from_secs(7), 100), vec![id(1)]);
-    }
-
-    #[test]
-    fn releases_jobs_older_than_the_age_limit_and_respects_the_batch_limit() {
-        let t0 = Instant::now();
-        let mut r = Retention::new(100, Duration::from_secs(10), Duration::from_secs(1));
-        for n in 0..4 {
-            r.note(id(n), t0 + Duration::from_secs(n as u64));
+        for (generation, at) in [(0u64, 0u64), (1, 10), (2, 20)] {
+            r.note(ms(t0, at));
+            r.note(ms(t0, at + 1));
+            r.rotated(generation, generation + 1);
         }
-        assert!(r.expired(t0 + Duration::from_secs(9), 100).is_empty());
-        assert_eq!(r.expired(t0 + Duration::from_secs(12), 1), vec![id(0)]);
-        assert_eq!(r.expired(t0 + Duration::from_secs(12), 100), vec![id(1), id(2)]);
-        assert_eq!(r.len(), 1);
-    }
-
-    #[test]
-    fn a_retired_generation_is_deleted_once_its_jobs_have_left_the_window() {
-        let t0 = Instant::now();
-        let ms = |n: u64| t0 + Duration::from_millis(n);
-        let mut r = Retention::new(2, Duration::from_secs(3600), Duration::from_secs(1));
-        r.note(id(1), ms(0));
-        r.note(id(2), ms(1));
-        assert_eq!(r.noted_in_generation(), 2);
-        r.rotated(0, ms(2));
-        assert_eq!(r.noted_in_generation(), 0);
-        assert_eq!(r.retirable(), None, "jobs 1 and 2 were answered on generation 0");
-        r.note(id(3), ms(3));
-        r.note(id(4), ms(4));
-        assert_eq!(r.expired(ms(1500), 100), vec![id(1), id(2)]);
-        assert_eq!(r.retirable(), Some(0));
-        assert_eq!(r.retired_generations(), 0);
-        assert_eq!(r.retirable(), None, "retired once");
-    }
-
-    #[test]
-    fn a_job_answered_again_after_a_rotation_does_not_hold_the_old_generation() {
-        let t0 = Instant::now();
-        let ms = |n: u64| t0 + Duration::from_millis(n);
-        let mut r = Retention::new(10, Duration::from_secs(3600), Duration::from_secs(1));
-        r.note(id(1), ms(0));
-        r.rotated(0, ms(1));
-        r.rotated(1, ms(2));
-        assert_eq!(r.retirable(), None);
-        r.note(id(1), ms(3)); // resubmitted: answered on the current generation
-        assert_eq!(r.retirable(), Some(1), "both retired generations are free, the newest is named");
-        // An empty window frees every retired generation too.
-        let mut e = Retention::new(10, Duration::from_secs(3600), Duration::from_secs(1));
-        e.rotated(4, ms(0));
-        assert_eq!(e.retirable(), Some(4));
+        // Generation 0 has 4 answers after it, 1 has 2, 2 has none.
+        assert_eq!(r.due(ms(t0, 2000)).delete_up_to, Some(1));
+        r.deleted(1);
+        assert_eq!((r.len(), r.deleted_answers(), r.retired_generations()), (2, 4, 1));
+        assert_eq!(r.due(ms(t0, 2000)).delete_up_to, None);
     }
 }

@@ -109,12 +109,9 @@ pub struct Shared {
     rt: tokio::runtime::Handle,
     accepting: AtomicBool,
     info_dirty: AtomicBool,
-    /// Finished jobs kept on the bus; held while a release unregisters (see `retention`).
+    /// The bus retention's writer generations; held while the writers rotate (see `retention`).
     retention: Mutex<Retention>,
 }
-
-/// Most jobs unregistered per release call (bounds how long publishes wait for the lock).
-const RELEASE_BATCH: usize = 256;
 
 fn engine_kinds() -> Vec<String> {
     let parsed: serde_json::Value = serde_json::from_str(&modeshaper_engine::job_kinds()).unwrap_or_default();
@@ -164,63 +161,47 @@ impl Shared {
         });
     }
 
-    /// Called before a job's final status and result are written: the job enters (or moves to
-    /// the back of) the bus retention window.
-    fn retain(&self, id: &JobId) {
+    /// Called before a job's final status and result are written: the answer counts towards
+    /// the current writer generation (bus retention, see `retention`).
+    fn retain(&self) {
         let mut r = self.retention.lock().unwrap();
-        r.note(*id, Instant::now());
-        self.metrics.bus_retained.store(r.len() as u64, Relaxed);
+        r.note(Instant::now());
+        self.metrics.bus_retained.store(r.len(), Relaxed);
     }
 
-    /// Unregisters the status and result instances of the finished jobs the retention window
-    /// has moved past (at most RELEASE_BATCH per call); starts a new generation of state
-    /// writers when one has lost track of an instance (or after bus_rotate_jobs answers), and
-    /// deletes retired generations once the window has moved past all they hold.
-    fn release_expired(&self) {
+    /// Moves the bus retention on (see `retention`): starts the next writer generation when the
+    /// current one is full or old, and deletes the retired generations the window has passed.
+    fn retention_tick(&self) {
         let mut r = self.retention.lock().unwrap();
-        let mut lost = false;
-        if !r.is_empty() {
-            let expired = r.expired(Instant::now(), RELEASE_BATCH);
-            for id in &expired {
-                let released = self.bus.release_job(id);
-                if released < 0 {
-                    break; // the bus is stopped
-                }
-                if released != 3 {
-                    // Fast DDS 2.9.1 can lose track of an instance whose sample stays in the
-                    // writer's history for good (server_bus.h): only deleting the writer drops it.
-                    lost = true;
-                    self.metrics.bus_lost_instances.fetch_add(1, Relaxed);
-                    tracing::warn!(job = %id, released, "a state writer lost track of this job's instance; rotating the status and result writers");
-                }
-            }
-            self.metrics.bus_released.fetch_add(expired.len() as u64, Relaxed);
-            self.metrics.bus_retained.store(r.len() as u64, Relaxed);
-        }
-        let every = self.cfg.bus_rotate_jobs;
-        if lost || (every > 0 && r.noted_in_generation() >= every) {
+        let due = r.due(Instant::now());
+        if due.rotate {
+            let retired = r.current_generation();
             match self.bus.rotate_state_writers() {
-                Some(retired) => {
-                    r.rotated(retired, Instant::now());
+                Some(next) => {
+                    r.rotated(retired, next);
                     self.metrics.bus_rotations.fetch_add(1, Relaxed);
-                    tracing::info!(retired, "new generation of status and result writers");
+                    tracing::debug!(retired, next, "new generation of status and result writers");
                 }
-                None => tracing::error!("cannot create a new generation of status and result writers; keeping the current one"),
+                None => tracing::error!("cannot create the next status and result writers; the current ones stay"),
             }
         }
-        if r.retired_generations() > 0 {
-            if let Some(generation) = r.retirable() {
-                let deleted = self.bus.retire_state_writers(generation);
-                tracing::info!(generation, deleted, "retired status and result writers deleted");
+        if let Some(generation) = due.delete_up_to {
+            let started = Instant::now();
+            let deleted = self.bus.retire_state_writers(generation);
+            if deleted >= 0 {
+                r.deleted(generation);
             }
-            self.metrics.bus_retired_generations.store(r.retired_generations() as u64, Relaxed);
+            tracing::debug!(generation, deleted, ms = started.elapsed().as_secs_f64() * 1e3, "retired status and result writers deleted");
         }
+        self.metrics.bus_retained.store(r.len(), Relaxed);
+        self.metrics.bus_released.store(r.deleted_answers(), Relaxed);
+        self.metrics.bus_retired_generations.store(r.retired_generations() as u64, Relaxed);
     }
 
     fn reject(&self, req: &Request, reply: Reply) {
         tracing::debug!(job = %req.job_id, client = %req.client_id, code = %reply.error_code, path = %reply.error_path, "rejected");
         self.metrics.rejected(&reply.error_code);
-        self.retain(&req.job_id);
+        self.retain();
         self.bus.publish_status(&req.job_id, &req.client_id, State::Rejected, 0.0, "", &reply.error_message);
         self.bus.publish_result(&req.job_id, &req.client_id, &reply, false, req.identity);
     }
@@ -241,7 +222,7 @@ impl Shared {
         let Some(reply) = &job.reply else { return };
         self.metrics.store_hits.fetch_add(1, Relaxed);
         tracing::debug!(job = %req.job_id, "answered from the job store");
-        self.retain(&req.job_id);
+        self.retain();
         self.bus.publish_status(&req.job_id, &req.client_id, reply.state, 1.0, "", &reply.error_message);
         self.bus.publish_result(&req.job_id, &req.client_id, reply, true, req.identity);
     }
@@ -430,7 +411,7 @@ fn publisher_loop(shared: Arc<Shared>) {
             replies.drain(..).collect()
         };
         for c in batch {
-            shared.retain(&c.id);
+            shared.retain();
             shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
             shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
             shared.metrics.finished(c.reply.state);
@@ -524,7 +505,7 @@ async fn status_ticker(shared: Arc<Shared>) {
     let delay = Duration::from_secs_f64(delay);
     loop {
         tick.tick().await;
-        shared.release_expired();
+        shared.retention_tick();
         let active = shared.active.lock().unwrap();
         if active.is_empty() {
             continue;
@@ -566,7 +547,7 @@ fn recover(shared: &Arc<Shared>, recovery: Recovery) {
     tokio::task::spawn_blocking(move || {
         for job in recovery.finished.iter().rev() {
             if let Some(reply) = &job.reply {
-                s.retain(&job.job_id);
+                s.retain();
                 s.bus.publish_result(&job.job_id, &job.client_id, reply, true, SampleIdentity::NONE);
                 s.bus.publish_status(&job.job_id, &job.client_id, reply.state, 1.0, "", &reply.error_message);
             }

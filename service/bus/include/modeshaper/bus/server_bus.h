@@ -103,26 +103,24 @@ int msb_server_publish_status(msb_server* server, const msb_status* status);
 int msb_server_publish_result(msb_server* server, const msb_result* result);
 int msb_server_publish_info(msb_server* server, const msb_server_info* info);
 
-/* Unregisters the status and result instances of job_id (16 bytes), so that the writers give
- * their instance entries back once every reader has acknowledged the unregister (KEEP_LAST 1:
- * the unregister replaces the kept sample at once). A later publish registers them again.
- * Tries the current writer generation, then the retired ones. Returns a bit mask: 1 the
- * status instance, 2 the result instance was registered and is now unregistered; -1 after
- * msb_server_stop. Less than 3 for a job whose answer was published means a writer has lost
- * track of the instance while its sample stays in the history (seen with Fast DDS 2.9.1,
- * about once in 10^5 releases under load: unregister_instance answers PRECONDITION_NOT_MET).
- * Such a sample can never be removed, and every periodic heartbeat then announces a GAP over
- * all sequence numbers written since, which readers process one by one: rotate the writers. */
-int msb_server_release_job(msb_server* server, const uint8_t* job_id);
-
-/* Starts a new generation of status and result writers: publishes go to it from now on, the
- * previous generation is kept (its samples stay readable; msb_server_release_job still finds
- * them there) until msb_server_retire_state_writers. Returns the retired generation's number,
- * -1 when the new writers could not be created (the current ones stay) or after stop. */
+/* Job status and result are written through generations of writers. Fast DDS gives a keyed
+ * writer's instance entries back only on unregister or when the writer is deleted (the state
+ * profiles allow 200 000 per writer), and in Fast DDS 2.9.1 unregistering each finished job
+ * costs two more samples per job, a linear search of the writer history per acknowledged
+ * unregister, GAPs for the holes it leaves, and now and then an instance the history loses
+ * track of while its sample stays for good (unregister_instance: PRECONDITION_NOT_MET; every
+ * periodic heartbeat then GAPs all sequence numbers written since, and readers process them
+ * one by one). Deleting a whole generation frees its instances at once and leaves no holes.
+ *
+ * Starts the next generation: publishes go to it from now on (it was created one rotation
+ * ahead, so readers have matched it); the former one is retired but keeps its samples
+ * readable until msb_server_retire_state_writers. Returns the new current generation's
+ * number (the first is 0), -1 when no new writers could be created (nothing changes) or after
+ * stop. */
 int64_t msb_server_rotate_state_writers(msb_server* server);
 
-/* Deletes the retired writer generations numbered <= generation (their remaining samples and
- * instances with them). Returns how many generations were deleted, -1 after stop. */
+/* Deletes the retired writer generations numbered <= generation, with every sample and
+ * instance they hold. Returns how many generations were deleted, -1 after stop. */
 int msb_server_retire_state_writers(msb_server* server, uint64_t generation);
 
 /* Number of job-request readers/writers matched so far (diagnostics). */
