@@ -342,6 +342,25 @@ std::int64_t msb_server_rotate_state_writers(msb_server* s) {
   return static_cast<std::int64_t>(s->state.generation);
 }
 
+int msb_server_release_job(msb_server* s, std::uint64_t generation, const std::uint8_t* job_id) {
+  std::shared_lock<std::shared_mutex> alive(s->entities_mu);
+  if (s->deleted) return -1;
+  const msb_server::StateWriters* w = s->state.generation == generation ? &s->state : nullptr;
+  for (const auto& r : s->retired)
+    if (r.generation == generation) w = &r;
+  if (w == nullptr) return -2;
+  // Key-only unregister samples: readers that content-filter on client_id (the SDK's
+  // MODESHAPER_CLIENT_ID filter) let them pass, as the payload holds no client_id.
+  modeshaper::bus::JobStatus status;
+  SetId(&status.job_id(), job_id);
+  modeshaper::bus::JobResult result;
+  SetId(&result.job_id(), job_id);
+  int released = 0;
+  if (w->status->unregister_instance(&status, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) released |= 1;
+  if (w->result->unregister_instance(&result, fdds::HANDLE_NIL) == ReturnCode::RETCODE_OK) released |= 2;
+  return released;
+}
+
 int msb_server_retire_state_writers(msb_server* s, std::uint64_t generation) {
   std::unique_lock<std::shared_mutex> lock(s->entities_mu);
   if (s->deleted) return -1;

@@ -94,6 +94,7 @@ mod ffi {
         pub fn msb_server_publish_result(server: *mut Server, result: *const JobResult) -> c_int;
         pub fn msb_server_publish_info(server: *mut Server, info: *const ServerInfo) -> c_int;
         pub fn msb_server_rotate_state_writers(server: *mut Server) -> i64;
+        pub fn msb_server_release_job(server: *mut Server, generation: u64, job_id: *const u8) -> c_int;
         pub fn msb_server_retire_state_writers(server: *mut Server, generation: u64) -> c_int;
         pub fn msb_server_stop(server: *mut Server);
         pub fn msb_server_free(server: *mut Server);
@@ -315,6 +316,12 @@ impl Bus {
     pub fn rotate_state_writers(&self) -> Option<u64> {
         let g = unsafe { ffi::msb_server_rotate_state_writers(self.raw.as_ptr()) };
         (g >= 0).then_some(g as u64)
+    }
+
+    /// Unregisters the job's status and result instances in the writers of `generation`:
+    /// a mask (1 status, 2 result), -2 for an unknown generation, -1 once stopped.
+    pub fn release_job(&self, generation: u64, id: &JobId) -> i32 {
+        unsafe { ffi::msb_server_release_job(self.raw.as_ptr(), generation, id.0.as_ptr()) }
     }
 
     /// Deletes the retired writer generations numbered <= `generation`.

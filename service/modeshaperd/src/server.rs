@@ -113,6 +113,11 @@ pub struct Shared {
     retention: Mutex<Retention>,
 }
 
+/// Jobs of a retired generation unregistered per retention tick: as many as answers came
+/// since the last tick, within these bounds (see `Shared::retention_tick`).
+const RELEASE_MIN: usize = 4;
+const RELEASE_BATCH: usize = 256;
+
 fn engine_kinds() -> Vec<String> {
     let parsed: serde_json::Value = serde_json::from_str(&modeshaper_engine::job_kinds()).unwrap_or_default();
     parsed
@@ -163,29 +168,47 @@ impl Shared {
 
     /// Called before a job's final status and result are written: the answer counts towards
     /// the current writer generation (bus retention, see `retention`).
-    fn retain(&self) {
+    fn retain(&self, id: &JobId) {
         let mut r = self.retention.lock().unwrap();
-        r.note(Instant::now());
+        r.note(*id, Instant::now());
         self.metrics.bus_retained.store(r.len(), Relaxed);
     }
 
     /// Moves the bus retention on (see `retention`): starts the next writer generation when the
-    /// current one is full or old, and deletes the retired generations the window has passed.
+    /// current one is full or old, unregisters jobs of the oldest retired generation once the
+    /// window has passed it, and deletes it `HOLD` after the last. Old jobs are released at
+    /// twice the pace new answers arrive (at least RELEASE_MIN, at most RELEASE_BATCH per tick),
+    /// so that clients get the unregisters spread out like the answers (a burst of 20 000
+    /// unregister samples stalled a client). The unregisters run outside the lock.
     fn retention_tick(&self) {
-        let mut r = self.retention.lock().unwrap();
-        let due = r.due(Instant::now());
-        if due.rotate {
-            let retired = r.current_generation();
-            match self.bus.rotate_state_writers() {
-                Some(next) => {
-                    r.rotated(retired, next);
-                    self.metrics.bus_rotations.fetch_add(1, Relaxed);
-                    tracing::debug!(retired, next, "new generation of status and result writers");
+        let now = Instant::now();
+        let (release, delete) = {
+            let mut r = self.retention.lock().unwrap();
+            if r.rotate_due(now) {
+                let retired = r.current_generation();
+                match self.bus.rotate_state_writers() {
+                    Some(next) => {
+                        r.rotated(retired, next);
+                        self.metrics.bus_rotations.fetch_add(1, Relaxed);
+                        tracing::debug!(retired, next, "new generation of status and result writers");
+                    }
+                    None => tracing::error!("cannot create the next status and result writers; the current ones stay"),
                 }
-                None => tracing::error!("cannot create the next status and result writers; the current ones stay"),
+            }
+            // Twice the answer rate: a retired generation must be gone (released, then held)
+            // before the next one is due, or they pile up.
+            let pace = (2 * r.take_noted() as usize).clamp(RELEASE_MIN, RELEASE_BATCH);
+            (r.release_batch(now, pace), r.delete_due(now))
+        };
+        if let Some((generation, jobs)) = release {
+            for id in &jobs {
+                if self.bus.release_job(generation, id) < 0 {
+                    break; // stopped
+                }
             }
         }
-        if let Some(generation) = due.delete_up_to {
+        let mut r = self.retention.lock().unwrap();
+        if let Some(generation) = delete {
             let started = Instant::now();
             let deleted = self.bus.retire_state_writers(generation);
             if deleted >= 0 {
@@ -201,7 +224,7 @@ impl Shared {
     fn reject(&self, req: &Request, reply: Reply) {
         tracing::debug!(job = %req.job_id, client = %req.client_id, code = %reply.error_code, path = %reply.error_path, "rejected");
         self.metrics.rejected(&reply.error_code);
-        self.retain();
+        self.retain(&req.job_id);
         self.bus.publish_status(&req.job_id, &req.client_id, State::Rejected, 0.0, "", &reply.error_message);
         self.bus.publish_result(&req.job_id, &req.client_id, &reply, false, req.identity);
     }
@@ -222,7 +245,7 @@ impl Shared {
         let Some(reply) = &job.reply else { return };
         self.metrics.store_hits.fetch_add(1, Relaxed);
         tracing::debug!(job = %req.job_id, "answered from the job store");
-        self.retain();
+        self.retain(&req.job_id);
         self.bus.publish_status(&req.job_id, &req.client_id, reply.state, 1.0, "", &reply.error_message);
         self.bus.publish_result(&req.job_id, &req.client_id, reply, true, req.identity);
     }
@@ -411,7 +434,7 @@ fn publisher_loop(shared: Arc<Shared>) {
             replies.drain(..).collect()
         };
         for c in batch {
-            shared.retain();
+            shared.retain(&c.id);
             shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
             shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
             shared.metrics.finished(c.reply.state);
@@ -547,7 +570,7 @@ fn recover(shared: &Arc<Shared>, recovery: Recovery) {
     tokio::task::spawn_blocking(move || {
         for job in recovery.finished.iter().rev() {
             if let Some(reply) = &job.reply {
-                s.retain();
+                s.retain(&job.job_id);
                 s.bus.publish_result(&job.job_id, &job.client_id, reply, true, SampleIdentity::NONE);
                 s.bus.publish_status(&job.job_id, &job.client_id, reply.state, 1.0, "", &reply.error_message);
             }

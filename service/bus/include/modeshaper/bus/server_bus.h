@@ -119,6 +119,12 @@ int msb_server_publish_info(msb_server* server, const msb_server_info* info);
  * stop. */
 int64_t msb_server_rotate_state_writers(msb_server* server);
 
+/* Unregisters job_id's (16 bytes) status and result instances in the writers of
+ * `generation` (before a retired generation is deleted: readers free an instance when they
+ * take its unregister, not when its writer goes). Returns a bit mask (1 status, 2 result
+ * instance unregistered), -2 for an unknown generation, -1 after stop. */
+int msb_server_release_job(msb_server* server, uint64_t generation, const uint8_t* job_id);
+
 /* Deletes the retired writer generations numbered <= generation, with every sample and
  * instance they hold. Returns how many generations were deleted, -1 after stop. */
 int msb_server_retire_state_writers(msb_server* server, uint64_t generation);
