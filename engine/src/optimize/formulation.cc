@@ -29,29 +29,24 @@ struct EvaluateScratch {
 };
 thread_local EvaluateScratch evaluate_scratch;
 
-// The last evaluation with derivatives each thread made, by the DesignNlp's id and x: the
-// polish starts from the point at which a gradient backend (Ipopt) stopped, where that backend
-// already evaluated the derivatives; the same x gives the same point, so reusing it changes
-// nothing but the evaluation count.
-struct DerivativePointCache {
+// One evaluated point of a DesignNlp (by its id) at x, kept per thread.
+struct PointCache {
   std::uint64_t owner = 0;
   Eigen::VectorXd x;
   NlpPoint point;
   bool ok = false;
 };
-thread_local DerivativePointCache derivative_point_cache;
+
+// The last evaluation with derivatives each thread made: the polish starts from the point at
+// which a gradient backend (Ipopt) stopped, where that backend already evaluated the
+// derivatives; the same x gives the same point, so reusing it changes nothing but the
+// evaluation count.
+thread_local PointCache derivative_point_cache;
 
 // The last point the relaxed formulation's EvaluateObjective evaluated (its objective is its
-// whole evaluation), by the DesignNlp's id and x: pattern search asks for f first and, when it
-// does not reject the point on f, for Evaluate at the same x, which takes this one instead of
-// evaluating the point twice.
-struct ObjectivePointCache {
-  std::uint64_t owner = 0;
-  Eigen::VectorXd x;
-  NlpPoint point;
-  bool ok = false;
-};
-thread_local ObjectivePointCache objective_point_cache;
+// whole evaluation): pattern search asks for f first and, when it does not reject the point on
+// f, for Evaluate at the same x, which takes this one instead of evaluating the point twice.
+thread_local PointCache objective_point_cache;
 
 // Per-thread solvers and scratch of the strict evaluation, reused so that an evaluation does
 // not reallocate their storage (compute() overwrites every entry it reads: same results).
@@ -264,7 +259,7 @@ Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eige
 
 bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
   if (problem_.formulation != Formulation::kStrict) {
-    ObjectivePointCache& cache = objective_point_cache;
+    PointCache& cache = objective_point_cache;
     cache.owner = 0;  // (in case the evaluation throws)
     cache.ok = EvaluatePoint(x, false, &cache.point);
     cache.x = x;
@@ -285,13 +280,13 @@ bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
 }
 
 bool DesignNlp::HasDerivativePoint(const Eigen::VectorXd& x) const {
-  const DerivativePointCache& cache = derivative_point_cache;
+  const PointCache& cache = derivative_point_cache;
   return cache.owner == id_ && cache.x.size() == x.size() && cache.x == x;
 }
 
 bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
   if (!derivatives) {
-    const ObjectivePointCache& objective = objective_point_cache;
+    const PointCache& objective = objective_point_cache;
     if (objective.owner == id_ && objective.x.size() == x.size() && objective.x == x) {
       out->f = objective.point.f;
       out->c = objective.point.c;
@@ -299,7 +294,7 @@ bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* o
     }
     return EvaluatePoint(x, false, out);
   }
-  DerivativePointCache& cache = derivative_point_cache;
+  PointCache& cache = derivative_point_cache;
   if (HasDerivativePoint(x)) {
     *out = cache.point;
     return cache.ok;
