@@ -35,6 +35,17 @@ struct PointCache {
   Eigen::VectorXd x;
   NlpPoint point;
   bool ok = false;
+
+  bool Holds(std::uint64_t id, const Eigen::VectorXd& at) const { return owner == id && x.size() == at.size() && x == at; }
+  // Evaluates into the cache and keeps it as the point of (id, at); not kept if it throws.
+  template <typename Evaluation>
+  bool Fill(std::uint64_t id, const Eigen::VectorXd& at, Evaluation evaluate) {
+    owner = 0;
+    ok = evaluate(&point);
+    x = at;
+    owner = id;
+    return ok;
+  }
 };
 
 // The last evaluation with derivatives each thread made: the polish starts from the point at
@@ -260,11 +271,7 @@ Eigen::MatrixXd DesignNlp::GaussNewtonInY(const Eigen::MatrixXd& day, const Eige
 bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
   if (problem_.formulation != Formulation::kStrict) {
     PointCache& cache = objective_point_cache;
-    cache.owner = 0;  // (in case the evaluation throws)
-    cache.ok = EvaluatePoint(x, false, &cache.point);
-    cache.x = x;
-    cache.owner = id_;
-    if (!cache.ok) return false;
+    if (!cache.Fill(id_, x, [&](NlpPoint* p) { return EvaluatePoint(x, false, p); })) return false;
     *f = cache.point.f;
     return true;
   }
@@ -280,14 +287,13 @@ bool DesignNlp::EvaluateObjective(const Eigen::VectorXd& x, double* f) const {
 }
 
 bool DesignNlp::HasDerivativePoint(const Eigen::VectorXd& x) const {
-  const PointCache& cache = derivative_point_cache;
-  return cache.owner == id_ && cache.x.size() == x.size() && cache.x == x;
+  return derivative_point_cache.Holds(id_, x);
 }
 
 bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const {
   if (!derivatives) {
     const PointCache& objective = objective_point_cache;
-    if (objective.owner == id_ && objective.x.size() == x.size() && objective.x == x) {
+    if (objective.Holds(id_, x)) {
       out->f = objective.point.f;
       out->c = objective.point.c;
       return objective.ok;
@@ -299,10 +305,7 @@ bool DesignNlp::Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* o
     *out = cache.point;
     return cache.ok;
   }
-  cache.owner = 0;  // (in case the evaluation throws)
-  cache.ok = EvaluatePoint(x, true, &cache.point);
-  cache.x = x;
-  cache.owner = id_;
+  cache.Fill(id_, x, [&](NlpPoint* p) { return EvaluatePoint(x, true, p); });
   *out = cache.point;
   return cache.ok;
 }

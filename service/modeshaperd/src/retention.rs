@@ -37,12 +37,11 @@ pub const HOLD: Duration = Duration::from_secs(1);
 #[derive(Clone, Debug, PartialEq)]
 struct Generation {
     number: u64,
-    answers: u64,
     first: Option<Instant>,
     last: Option<Instant>,
-    /// Answers noted on newer generations since this one was retired.
-    answers_after: u64,
-    /// The jobs answered on it, in answer order, and how many have been released.
+    /// `Retention::noted` when it was retired (answers noted after it: the difference).
+    retired_at_noted: u64,
+    /// The jobs answered on it (its answers), in answer order, and how many have been released.
     jobs: Vec<JobId>,
     released: usize,
     /// When the last of its jobs was released.
@@ -51,7 +50,7 @@ struct Generation {
 
 impl Generation {
     fn new(number: u64) -> Generation {
-        Generation { number, answers: 0, first: None, last: None, answers_after: 0, jobs: Vec::new(), released: 0, released_at: None }
+        Generation { number, first: None, last: None, retired_at_noted: 0, jobs: Vec::new(), released: 0, released_at: None }
     }
 }
 
@@ -64,8 +63,9 @@ pub struct Retention {
     retired: VecDeque<Generation>,
     /// Answers in generations deleted so far.
     deleted_answers: u64,
-    /// Answers noted since the last `take_noted`.
+    /// Answers noted so far, and their number at the last `take_noted`.
     noted: u64,
+    taken: u64,
 }
 
 impl Retention {
@@ -78,31 +78,30 @@ impl Retention {
             retired: VecDeque::new(),
             deleted_answers: 0,
             noted: 0,
+            taken: 0,
         }
     }
 
     /// A job's final answer is about to be (re)published on the current generation.
     pub fn note(&mut self, id: JobId, now: Instant) {
         let g = &mut self.current;
-        g.answers += 1;
         g.jobs.push(id);
-        self.noted += 1;
         g.first.get_or_insert(now);
         g.last = Some(now);
-        for r in &mut self.retired {
-            r.answers_after += 1;
-        }
+        self.noted += 1;
     }
 
     /// Answers noted since the previous call (the caller releases old jobs at that pace, so
     /// that the unregisters never arrive at clients in bursts).
     pub fn take_noted(&mut self) -> u64 {
-        std::mem::take(&mut self.noted)
+        let n = self.noted - self.taken;
+        self.taken = self.noted;
+        n
     }
 
     /// Answers held on the bus (current and retired generations).
     pub fn len(&self) -> u64 {
-        self.current.answers + self.retired.iter().map(|g| g.answers).sum::<u64>()
+        (self.current.jobs.len() + self.retired.iter().map(|g| g.jobs.len()).sum::<usize>()) as u64
     }
 
     /// Answers whose generation has been deleted.
@@ -123,20 +122,20 @@ impl Retention {
     /// Whether the current generation is full, or its first answer too old: start the next.
     pub fn rotate_due(&self, now: Instant) -> bool {
         let c = &self.current;
-        c.answers >= self.max_jobs || c.first.is_some_and(|t| now.saturating_duration_since(t) >= self.max_age)
+        c.jobs.len() as u64 >= self.max_jobs || c.first.is_some_and(|t| now.saturating_duration_since(t) >= self.max_age)
     }
 
     /// The next jobs (at most `limit`) to unregister from the oldest retired generation, once
     /// the window, the age limit and the hold let it go: (generation, jobs). None while it may
     /// not, or once all its jobs are released.
     pub fn release_batch(&mut self, now: Instant, limit: usize) -> Option<(u64, Vec<JobId>)> {
-        let (max_jobs, max_age, hold) = (self.max_jobs, self.max_age, self.hold);
+        let (max_jobs, max_age, hold, noted) = (self.max_jobs, self.max_age, self.hold, self.noted);
         let g = self.retired.front_mut()?;
         if g.released_at.is_some() {
             return None;
         }
         let since_last = g.last.map_or(Duration::MAX, |t| now.saturating_duration_since(t));
-        if since_last < hold || (g.answers_after < max_jobs && since_last < max_age) {
+        if since_last < hold || (noted - g.retired_at_noted < max_jobs && since_last < max_age) {
             return None;
         }
         let end = (g.released + limit).min(g.jobs.len());
@@ -159,6 +158,7 @@ impl Retention {
     pub fn rotated(&mut self, retired: u64, next: u64) {
         let mut old = std::mem::replace(&mut self.current, Generation::new(next));
         old.number = retired;
+        old.retired_at_noted = self.noted;
         self.retired.push_back(old);
     }
 
@@ -166,7 +166,7 @@ impl Retention {
     pub fn deleted(&mut self, number: u64) {
         while self.retired.front().is_some_and(|g| g.number <= number) {
             let g = self.retired.pop_front().unwrap();
-            self.deleted_answers += g.answers;
+            self.deleted_answers += g.jobs.len() as u64;
         }
     }
 }
