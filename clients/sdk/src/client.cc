@@ -333,10 +333,11 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     bus::JobResult r;
     fdds::SampleInfo info;
     // take, not read: see Seen. What Lookup needs is kept in `results`. The server's bus
-    // retention unregisters finished jobs (key-only samples, valid_data false): the instance
-    // becomes not alive and the reader recycles it at its max_instances, so the readers never
-    // fill (whether the take frees it sooner is not verified; docs/benchmarks.md, "service",
-    // bus retention).
+    // retention unregisters the jobs of a retired writer generation before deleting it
+    // (key-only samples, valid_data false, skipped here): the instance becomes not alive, so
+    // the readers recycle it cheaply at their max_instances. A deleted writer alone left its
+    // instances alive here, and at that limit every new job cost a linear search
+    // (docs/benchmarks.md, "service", writer generations).
     while (result_reader->take_next_sample(&r, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;
       const JobId id = IdOf(r.job_id());
