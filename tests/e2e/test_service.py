@@ -354,7 +354,8 @@ def test_cyclone_dds_client_submits_a_job_and_reads_statuses_results_and_plant_s
     its own idlc from idl/modeshaper_bus.idl) discovers the Fast DDS server, submits a job,
     reads its statuses and result, and reads the plant's state stream."""
     assert os.path.exists(CYCLONE), "cyclone_client not built (is cyclonedds-dev installed?)"
-    env.server("s1")
+    # Every state a status (no status delay), so that this small job has statuses to read.
+    env.server("s1", status_delay_ms=0)
     r = cyclone(env, "servers", "--wait", "20")
     assert r.returncode == 0 and r.stdout.startswith("s1 version="), (r.returncode, r.stdout, r.stderr[-2000:])
     assert "simulate" in r.stdout
@@ -390,6 +391,30 @@ def test_cyclone_dds_client_submits_a_job_and_reads_statuses_results_and_plant_s
     assert all("model=linear running=1" in l and len(l.split("z=[")[1].split("]")[0].split()) == 2 for l in lines), lines
     plant.send_signal(signal.SIGTERM)
     assert plant.wait(10) == 0
+
+
+def test_a_job_answered_within_the_status_delay_publishes_its_result_alone(env):
+    """Under the default status delay (5 ms) a job answered sooner publishes no status, only its
+    result (which holds its final state); a longer job has its running and final statuses. Read
+    with Cyclone DDS, which sees the raw topics (the SDK's LookupStatus falls back to the
+    result)."""
+    assert os.path.exists(CYCLONE), "cyclone_client not built (is cyclonedds-dev installed?)"
+    env.server("s1")
+    fast = "d1" * 16
+    r = cyclone(env, "job", env.write("fast.json", small_job()), "--id", fast, "--wait", "60", timeout=90)
+    assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
+    assert "result outcome=ok server=s1" in r.stderr, r.stderr[-2000:]
+    assert not [l for l in r.stderr.splitlines() if l.startswith("status ")], r.stderr[-2000:]
+    remote = json.loads(r.stdout)
+    r = env.cli("status", fast, "--wait", "10", "--compact")
+    assert r.returncode == 0 and json.loads(r.stdout) == remote, r.stderr
+    # The SDK's LookupStatus takes the state (and the server) from the result.
+    r = env.cli("cancel", fast, "--wait", "10")
+    assert r.returncode == 0 and f"cancel delivered for {fast} to s1" in r.stdout, (r.stdout, r.stderr)
+    slow = "d2" * 16
+    r = cyclone(env, "job", env.write("slow.json", long_job(duration=100.0)), "--id", slow, "--wait", "60", timeout=90)
+    assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
+    assert "status running server=s1" in r.stderr and "status succeeded server=s1" in r.stderr, r.stderr[-2000:]
 
 
 def test_deployment_files_are_valid(env):

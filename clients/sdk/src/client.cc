@@ -687,7 +687,15 @@ std::optional<Outcome> Client::Lookup(const JobId& id, std::chrono::milliseconds
 std::optional<Status> Client::LookupStatus(const JobId& id, std::chrono::milliseconds timeout) {
   std::unique_lock<std::mutex> lock(impl_->seen_mu);
   const Status* st = nullptr;
-  impl_->seen_cv.wait_for(lock, timeout, [&] { return (st = impl_->statuses.Get(id)) != nullptr; });
+  const Outcome* o = nullptr;
+  impl_->seen_cv.wait_for(lock, timeout, [&] {
+    o = impl_->results.Get(id);
+    st = impl_->statuses.Get(id);
+    return o != nullptr || st != nullptr;
+  });
+  // A result is the job's final state: newer than any status, and the only word on a job that
+  // ended before the server's status delay (it then publishes no status).
+  if (o != nullptr) return Status{o->state, 1.0, "", o->error_message, o->server_id};
   if (st == nullptr) return std::nullopt;
   return *st;
 }

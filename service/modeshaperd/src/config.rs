@@ -60,7 +60,7 @@ pub struct Flags {
     #[arg(long, env = "MODESHAPERD_STORE_SYNCHRONOUS")]
     pub store_synchronous: Option<String>,
     /// a job's queued / running status is published only once it is this old, milliseconds;
-    /// a job that ends sooner publishes only its final status (0: publish every state at once)
+    /// a job that ends sooner publishes no status, only its result (0: publish every state)
     #[arg(long, env = "MODESHAPERD_STATUS_DELAY_MS")]
     pub status_delay_ms: Option<f64>,
     /// finished jobs kept on the bus at least (answers per writer generation; late joiners

@@ -73,6 +73,8 @@ struct Committed {
     reply: Reply,
     identity: SampleIdentity,
     arrived: Instant,
+    /// Publish a final status too (a status was published before, or every state is).
+    final_status: bool,
 }
 
 /// Committed replies: one publisher thread drains them (all that are there per wake-up), so
@@ -225,7 +227,9 @@ impl Shared {
         tracing::debug!(job = %req.job_id, client = %req.client_id, code = %reply.error_code, path = %reply.error_path, "rejected");
         self.metrics.rejected(&reply.error_code);
         self.retain(&req.job_id);
-        self.bus.publish_status(&req.job_id, &req.client_id, State::Rejected, 0.0, "", &reply.error_message);
+        if self.every_status() {
+            self.bus.publish_status(&req.job_id, &req.client_id, State::Rejected, 0.0, "", &reply.error_message);
+        }
         self.bus.publish_result(&req.job_id, &req.client_id, &reply, false, req.identity);
     }
 
@@ -246,8 +250,17 @@ impl Shared {
         self.metrics.store_hits.fetch_add(1, Relaxed);
         tracing::debug!(job = %req.job_id, "answered from the job store");
         self.retain(&req.job_id);
-        self.bus.publish_status(&req.job_id, &req.client_id, reply.state, 1.0, "", &reply.error_message);
+        if self.every_status() {
+            self.bus.publish_status(&req.job_id, &req.client_id, reply.state, 1.0, "", &reply.error_message);
+        }
         self.bus.publish_result(&req.job_id, &req.client_id, reply, true, req.identity);
+    }
+
+    /// Without a status delay every state is a status (queued, running, the final one). With
+    /// one, a status is published only for a job that reached the delay (the ticker announces
+    /// it): a job answered sooner has its result alone, which holds its final state.
+    fn every_status(&self) -> bool {
+        self.cfg.status_delay_s == 0.0
     }
 
     /// `active` is already in the active map (and counted as queued).
@@ -291,7 +304,10 @@ impl Shared {
             Ok(Admission::Existing(job)) if job.spec_hash != spec_hash => self.conflict(req),
             Ok(Admission::Existing(job)) if job.state.is_final() => self.answer_from_store(req, &job),
             Ok(Admission::Existing(job)) => {
-                self.bus.publish_status(&req.job_id, &req.client_id, job.state, 0.0, job.state.name(), "");
+                // In the store, not active: its answer is being committed and follows.
+                if self.every_status() {
+                    self.bus.publish_status(&req.job_id, &req.client_id, job.state, 0.0, job.state.name(), "");
+                }
             }
             Err(e) => {
                 tracing::error!(job = %req.job_id, error = %e, "job store");
@@ -320,7 +336,11 @@ fn admit(shared: &Arc<Shared>, req: Request) {
             let (same, state, client) = (a.spec_hash == checked.spec_hash, a.state, a.client_id.clone());
             drop(active);
             if same {
-                shared.bus.publish_status(&req.job_id, &client, state, 0.0, state.name(), "");
+                // With a status delay the ticker's announcement (TRANSIENT_LOCAL) stands, or,
+                // for a job younger than the delay, its result soon does.
+                if shared.every_status() {
+                    shared.bus.publish_status(&req.job_id, &client, state, 0.0, state.name(), "");
+                }
             } else {
                 shared.conflict(&req);
             }
@@ -396,12 +416,22 @@ fn cancel(shared: &Arc<Shared>, id: JobId, client_id: &str) {
             wall_time_s: a.arrived.elapsed().as_secs_f64(),
         };
         let shared = shared.clone();
-        finish(&shared, id, &a.client_id, reply, a.identity, a.arrived);
+        let final_status = shared.every_status() || a.announced.load(SeqCst) != 0;
+        finish(&shared, id, &a.client_id, reply, a.identity, a.arrived, final_status);
     }
 }
 
 /// Commits the reply, then publishes it: what a client hears is always in the store.
-fn finish(shared: &Arc<Shared>, id: JobId, client_id: &str, reply: Reply, identity: SampleIdentity, arrived: Instant) {
+/// `final_status`: publish the final status beside the result (see `Shared::every_status`).
+fn finish(
+    shared: &Arc<Shared>,
+    id: JobId,
+    client_id: &str,
+    reply: Reply,
+    identity: SampleIdentity,
+    arrived: Instant,
+    final_status: bool,
+) {
     let s = shared.clone();
     let client_id = client_id.to_string();
     shared.store.finish_then(
@@ -418,7 +448,7 @@ fn finish(shared: &Arc<Shared>, id: JobId, client_id: &str, reply: Reply, identi
                 }
                 Err(e) => tracing::error!(job = %id, error = %e, "job store: result not recorded"),
             }
-            s.publish.replies.lock().unwrap().push_back(Committed { id, client_id, reply, identity, arrived });
+            s.publish.replies.lock().unwrap().push_back(Committed { id, client_id, reply, identity, arrived, final_status });
             s.publish.ready.notify_one();
         }),
     );
@@ -436,7 +466,9 @@ fn publisher_loop(shared: Arc<Shared>) {
         for c in batch {
             shared.retain(&c.id);
             shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
-            shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
+            if c.final_status {
+                shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
+            }
             shared.metrics.finished(c.reply.state);
             shared.metrics.observe_latency(c.arrived.elapsed().as_secs_f64());
         }
@@ -499,7 +531,9 @@ fn work(shared: &Arc<Shared>, q: Queued) {
         }
     }
     tracing::debug!(job = %q.id, state = reply.state.name(), seconds = reply.wall_time_s, "finished");
-    finish(shared, q.id, &client_id, reply, identity, arrived);
+    // Read after the removal: the ticker can no longer announce it.
+    let final_status = shared.every_status() || announced.load(SeqCst) != 0;
+    finish(shared, q.id, &client_id, reply, identity, arrived, final_status);
 }
 
 fn worker_loop(shared: Arc<Shared>) {
@@ -572,7 +606,9 @@ fn recover(shared: &Arc<Shared>, recovery: Recovery) {
             if let Some(reply) = &job.reply {
                 s.retain(&job.job_id);
                 s.bus.publish_result(&job.job_id, &job.client_id, reply, true, SampleIdentity::NONE);
-                s.bus.publish_status(&job.job_id, &job.client_id, reply.state, 1.0, "", &reply.error_message);
+                if s.every_status() {
+                    s.bus.publish_status(&job.job_id, &job.client_id, reply.state, 1.0, "", &reply.error_message);
+                }
             }
         }
     });

@@ -146,6 +146,8 @@ class Client {
 
   // The result the bus holds for a job id (any client's, when only_own_jobs is false).
   std::optional<Outcome> Lookup(const JobId& id, std::chrono::milliseconds timeout);
+  // Its state: from its result once there is one (progress 1), else its last status. A job that
+  // ends within the server's status_delay_ms has no status, only its result.
   std::optional<Status> LookupStatus(const JobId& id, std::chrono::milliseconds timeout);
 
  private:
