@@ -2,7 +2,8 @@
 // phi not met, per raw status) as counters: BM_PatternRow/<formulation>_<preset>.
 // MODESHAPER_PATTERN_BENCH_BACKEND (a JSON object, the spec's `backend`) overrides the backend
 // options, e.g. '{"name": "pattern_search", "poll": "mads_orthogonal"}';
-// MODESHAPER_OPTIMIZE_BENCH_TRIALS the number of trials (100);
+// MODESHAPER_OPTIMIZE_BENCH_TRIALS the number of trials (100); MODESHAPER_OPTIMIZE_BENCH_SEED the
+// study's seed (1);
 // MODESHAPER_PATTERN_BENCH_DUMP=DIR writes DIR/<formulation>_<preset>.txt, one line per trial
 // (index, J_comp and f to 17 digits, status, raw status, evaluations, iterations), to compare
 // two builds' trajectories trial by trial.
@@ -14,6 +15,7 @@
 #include <map>
 #include <numbers>
 #include <string>
+#include <variant>
 
 #include "modeshaper/optimize/spec.h"
 
@@ -36,11 +38,19 @@ void BM_PatternRow(benchmark::State& state, const std::string& formulation, cons
   StudyOptions st;
   st.random_trials = trials;
   st.threads = 2;
+  if (const char* seed = std::getenv("MODESHAPER_OPTIMIZE_BENCH_SEED")) st.seed = std::strtoull(seed, nullptr, 10);
   auto b = MakeBackend(s.backend);
   StudyResult r;
   for (auto _ : state) r = MonteCarlo(s.problem, *b, s.solver, st, JobContext());
   std::map<std::string, int> raw, status;
+  double iterations = 0, successful_polls = 0, model_searches = 0, model_successes = 0;
   for (const auto& t : r.trials) {
+    iterations += t.solve.iterations;
+    if (const auto* d = std::get_if<PatternSearchDetails>(&t.solve.details)) {
+      successful_polls += d->successful_polls;
+      model_searches += d->model_searches;
+      model_successes += d->model_successes;
+    }
     ++raw[t.solve.raw_status];
     ++status[std::string(ToString(t.status))];
   }
@@ -50,6 +60,11 @@ void BM_PatternRow(benchmark::State& state, const std::string& formulation, cons
   state.counters["j_best"] = r.summary.j_min;
   state.counters["phi_met"] = r.summary.phi_met_fraction;
   state.counters["within_1pct"] = r.summary.within_best_fraction;
+  const double per = 1.0 / std::max<std::size_t>(1, r.trials.size());
+  state.counters["iters_per_trial"] = iterations * per;
+  state.counters["polls_ok_per_trial"] = successful_polls * per;
+  state.counters["searches_per_trial"] = model_searches * per;
+  state.counters["search_ok_per_trial"] = model_successes * per;
   state.counters["evals_per_trial"] = static_cast<double>(r.summary.evaluations) / std::max(1, r.summary.trials);
   if (const char* dir = std::getenv("MODESHAPER_PATTERN_BENCH_DUMP")) {
     const std::string path = std::string(dir) + "/" + formulation + "_" + preset + ".txt";

@@ -1,7 +1,10 @@
 // Pattern search's variable projection (the relaxed formulation's free eigenvectors set to
 // their minimiser by a search step instead of being polled).
 #include <cmath>
+#include <limits>
 #include <random>
+#include <variant>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -236,6 +239,226 @@ TEST(PatternSearch, RejectingOnTheObjectiveFirstKeepsTheTrajectory) {
   }
   EXPECT_EQ(feasible_starts, 2);
   EXPECT_EQ(infeasible_starts, 2);
+}
+
+// min |x - 2*1|^2 / 2 over [-2, 2]^n s.t. |x|^2 <= 1 and x_1^2 <= 1 (two rows with the same
+// bounds; the second is inactive at the optimum x* = 1/sqrt(n) * 1, f* = n (2 - 1/sqrt(n))^2 / 2).
+// Its constraint is curved, so a step to the boundary of its linear model ends outside it: the
+// model search proposes infeasible points. Every full evaluation is recorded with its h.
+class BallNlp : public Nlp {
+ public:
+  explicit BallNlp(int n)
+      : lower_(Eigen::VectorXd::Constant(n, -2)), upper_(Eigen::VectorXd::Constant(n, 2)),
+        c_lower_(Eigen::VectorXd::Constant(2, -std::numeric_limits<double>::infinity())),
+        c_upper_(Eigen::VectorXd::Constant(2, 1.0)), scale_(Eigen::VectorXd::Constant(n, 4)) {}
+  int variables() const override { return static_cast<int>(lower_.size()); }
+  int constraints() const override { return 2; }
+  const Eigen::VectorXd& lower() const override { return lower_; }
+  const Eigen::VectorXd& upper() const override { return upper_; }
+  const Eigen::VectorXd& constraint_lower() const override { return c_lower_; }
+  const Eigen::VectorXd& constraint_upper() const override { return c_upper_; }
+  const Eigen::VectorXd& scale() const override { return scale_; }
+  bool smooth() const override { return true; }
+  bool Evaluate(const Eigen::VectorXd& x, bool, NlpPoint* out) const override {
+    out->f = 0.5 * (x.array() - 2.0).matrix().squaredNorm();
+    out->c.resize(2);
+    out->c << x.squaredNorm(), x(0) * x(0);
+    return true;
+  }
+  double optimum() const {
+    const double n = variables();
+    return 0.5 * n * (2 - 1 / std::sqrt(n)) * (2 - 1 / std::sqrt(n));
+  }
+
+ private:
+  Eigen::VectorXd lower_, upper_, c_lower_, c_upper_, scale_;
+};
+
+// Forwards to an Nlp and records every point evaluated in full with its f and violation h.
+class RecordingNlp : public Nlp {
+ public:
+  explicit RecordingNlp(const Nlp& inner) : inner_(inner) {}
+  int variables() const override { return inner_.variables(); }
+  int constraints() const override { return inner_.constraints(); }
+  const Eigen::VectorXd& lower() const override { return inner_.lower(); }
+  const Eigen::VectorXd& upper() const override { return inner_.upper(); }
+  const Eigen::VectorXd& constraint_lower() const override { return inner_.constraint_lower(); }
+  const Eigen::VectorXd& constraint_upper() const override { return inner_.constraint_upper(); }
+  const Eigen::VectorXd& scale() const override { return inner_.scale(); }
+  bool smooth() const override { return inner_.smooth(); }
+  bool gauss_newton() const override { return inner_.gauss_newton(); }
+  bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const override {
+    if (!inner_.Evaluate(x, derivatives, out)) return false;
+    points.push_back({x, out->f, Violation(inner_, x, out->c)});
+    return true;
+  }
+  bool EvaluateObjective(const Eigen::VectorXd& x, double* f) const override { return inner_.EvaluateObjective(x, f); }
+  struct Point {
+    Eigen::VectorXd x;
+    double f, h;
+  };
+  mutable std::vector<Point> points;
+
+ private:
+  const Nlp& inner_;
+};
+
+SolverOptions WithSearch(PatternSearchOptions::Search search, PatternSearchOptions::Barrier barrier) {
+  SolverOptions o;
+  o.pattern.search = search;
+  o.pattern.barrier = barrier;
+  return o;
+}
+
+// min (x - x*)^T Q (x - x*) / 2 over [-3, 3]^n, Q = R diag(1 .. 100) R^T for a random rotation R:
+// an ill-conditioned valley the coordinate poll zigzags along. No constraints.
+class ValleyNlp : public Nlp {
+ public:
+  explicit ValleyNlp(int n)
+      : lower_(Eigen::VectorXd::Constant(n, -3)), upper_(Eigen::VectorXd::Constant(n, 3)), scale_(Eigen::VectorXd::Constant(n, 6)) {
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> normal;
+    Eigen::MatrixXd m(n, n);
+    for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = normal(rng);
+    const Eigen::MatrixXd r = Eigen::HouseholderQR<Eigen::MatrixXd>(m).householderQ();
+    Eigen::VectorXd d(n);
+    for (int i = 0; i < n; ++i) d(i) = std::pow(100.0, i / (n - 1.0));
+    q_ = r * d.asDiagonal() * r.transpose();
+    x_star_ = Eigen::VectorXd::LinSpaced(n, -1, 1.5);
+  }
+  int variables() const override { return static_cast<int>(lower_.size()); }
+  int constraints() const override { return 0; }
+  const Eigen::VectorXd& lower() const override { return lower_; }
+  const Eigen::VectorXd& upper() const override { return upper_; }
+  const Eigen::VectorXd& constraint_lower() const override { return none_; }
+  const Eigen::VectorXd& constraint_upper() const override { return none_; }
+  const Eigen::VectorXd& scale() const override { return scale_; }
+  bool smooth() const override { return true; }
+  bool Evaluate(const Eigen::VectorXd& x, bool, NlpPoint* out) const override {
+    out->f = 0.5 * (x - x_star_).dot(q_ * (x - x_star_));
+    out->c.resize(0);
+    return true;
+  }
+  const Eigen::VectorXd& x_star() const { return x_star_; }
+
+ private:
+  Eigen::VectorXd lower_, upper_, scale_, none_, x_star_;
+  Eigen::MatrixXd q_;
+};
+
+TEST(PatternSearch, ModelSearchSolvesAnIllConditionedValleyInFewerEvaluations) {
+  const ValleyNlp valley(6);
+  auto backend = MakeBackend(BackendKind::kPatternSearch);
+  for (const double start : {-2.5, 0.0, 2.5}) {
+    SCOPED_TRACE(::testing::Message() << "start " << start);
+    const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(6, start);
+    SolverResult none, model;
+    SolverOptions o = WithSearch(PatternSearchOptions::Search::kNone, PatternSearchOptions::Barrier::kProgressive);
+    o.pattern.stall_iterations = 0;  // budgets and the mesh only
+    backend->Solve(valley, x0, o, JobContext(), &none);
+    o.pattern.search = PatternSearchOptions::Search::kModel;
+    backend->Solve(valley, x0, o, JobContext(), &model);
+    ASSERT_EQ(model.status, SolveStatus::kConverged) << model.raw_status;
+    EXPECT_EQ(model.raw_status, "mesh_tolerance");
+    EXPECT_LT(model.f, 1e-10);
+    EXPECT_LT((model.x - valley.x_star()).lpNorm<Eigen::Infinity>(), 1e-4) << model.x.transpose();
+    EXPECT_LE(model.f, std::max(none.f, 1e-12));
+    EXPECT_LT(2 * model.evaluations, none.evaluations) << model.evaluations << " vs " << none.evaluations;
+    EXPECT_GT(std::get<PatternSearchDetails>(model.details).model_successes, 0);
+  }
+}
+
+// On the ball the coordinate poll stalls where the curved constraint blocks every axis (e.g. at
+// e_1, f = 8.5 against f* = 6.03); the search's steps along the constraints' linear models, with
+// the second-order correction, reach x*.
+TEST(PatternSearch, ModelSearchSolvesAKnownOptimumOnACurvedConstraint) {
+  const BallNlp ball(5);
+  const double x_star = 1 / std::sqrt(5.0);
+  auto backend = MakeBackend(BackendKind::kPatternSearch);
+  for (const auto barrier : {PatternSearchOptions::Barrier::kProgressive, PatternSearchOptions::Barrier::kExtreme})
+    for (const double start : {0.0, 1.5}) {  // feasible, and infeasible (|x|^2 = 11.25)
+      SCOPED_TRACE(::testing::Message() << "start " << start << (barrier == PatternSearchOptions::Barrier::kExtreme ? " extreme" : " progressive"));
+      const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(5, start);
+      SolverResult none, model;
+      backend->Solve(ball, x0, WithSearch(PatternSearchOptions::Search::kNone, barrier), JobContext(), &none);
+      backend->Solve(ball, x0, WithSearch(PatternSearchOptions::Search::kModel, barrier), JobContext(), &model);
+      ASSERT_EQ(model.status, SolveStatus::kConverged) << model.raw_status;
+      EXPECT_EQ(model.violation, 0);
+      EXPECT_NEAR(model.f, ball.optimum(), 1e-4 * ball.optimum());
+      EXPECT_LT((model.x.array() - x_star).abs().maxCoeff(), 5e-3) << model.x.transpose();
+      EXPECT_GT(std::get<PatternSearchDetails>(model.details).model_successes, 0);
+      EXPECT_LT(model.f, none.f);
+    }
+}
+
+// The search step's points go through the poll's acceptance rules: whatever it proposes, the
+// feasible incumbent returned is the least f among the feasible points evaluated (an infeasible
+// point is never taken as the feasible incumbent), the extreme barrier from a feasible start
+// never leaves feasibility, and without a feasible point the progressive barrier's answer has
+// no more violation than the start. Checked on the ball problem and on strict ch. VI pendulum
+// starts (a discontinuous eigenvalue constraint), where the search proposes infeasible points.
+TEST(PatternSearch, ModelSearchNeverTakesAPointTheBarrierRejects) {
+  auto backend = MakeBackend(BackendKind::kPatternSearch);
+  const OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")"));
+  const internal::DesignNlp design(s.problem, "/spec");
+  const BallNlp ball(5);
+  struct Case {
+    const Nlp* nlp;
+    Eigen::VectorXd x0;
+  };
+  std::vector<Case> cases = {{&ball, Eigen::VectorXd::Constant(5, 0.0)}, {&ball, Eigen::VectorXd::Constant(5, 1.5)}};
+  for (int k = 0; k < 4; ++k) cases.push_back({&design, design.FromParameters(RandomStart(s.problem, 1, k))});
+  int infeasible_seen = 0, searches = 0;
+  for (std::size_t i = 0; i < cases.size(); ++i)
+    for (const auto barrier : {PatternSearchOptions::Barrier::kProgressive, PatternSearchOptions::Barrier::kExtreme}) {
+      const bool extreme = barrier == PatternSearchOptions::Barrier::kExtreme;
+      SCOPED_TRACE(::testing::Message() << "case " << i << (extreme ? " extreme" : " progressive"));
+      const RecordingNlp rec(*cases[i].nlp);
+      SolverOptions o = s.solver;
+      o.pattern = WithSearch(PatternSearchOptions::Search::kModel, barrier).pattern;
+      o.pattern.max_evaluations = 3000;
+      SolverResult r;
+      backend->Solve(rec, cases[i].x0, o, JobContext(), &r);
+      ASSERT_FALSE(rec.points.empty());
+      searches += std::get<PatternSearchDetails>(r.details).model_searches;
+      const double h_start = rec.points.front().h;
+      double best_feasible = std::numeric_limits<double>::infinity();
+      bool returned_was_evaluated = false;
+      for (const auto& p : rec.points) {
+        if (p.h == 0) best_feasible = std::min(best_feasible, p.f);
+        else ++infeasible_seen;
+        returned_was_evaluated |= p.x == r.x && p.f == r.f && p.h == r.violation;
+      }
+      EXPECT_TRUE(returned_was_evaluated);
+      if (std::isfinite(best_feasible)) {
+        EXPECT_EQ(r.violation, 0);
+        EXPECT_EQ(r.f, best_feasible);
+      } else if (!extreme) {
+        EXPECT_LE(r.violation, h_start);
+      }
+      if (extreme && h_start == 0) {
+        for (const auto& p : rec.points) EXPECT_TRUE(p.h > 0 || p.f >= r.f);  // monotone, feasible
+      }
+    }
+  EXPECT_GT(searches, 0);
+  EXPECT_GT(infeasible_seen, 0);  // the rules had something to reject
+}
+
+TEST(PatternSearch, ReadsTheSearchOption) {
+  EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")")).solver.pattern.search,
+            PatternSearchOptions::Search::kNone);
+  EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "search": "model"})")).solver.pattern.search,
+            PatternSearchOptions::Search::kModel);
+  EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "search": "none"})")).solver.pattern.search,
+            PatternSearchOptions::Search::kNone);
+  for (const char* bad : {R"("quadratic")", R"(1)", R"(true)", R"("")", R"("Model")"}) {
+    try {
+      Read(PendulumSpec("[1,2]", "tight", "strict", std::string(R"({"name": "pattern_search", "search": )") + bad + "}"));
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const JobError& e) {
+      EXPECT_EQ(e.error().path, "/spec/backend/search") << bad;
+    }
+  }
 }
 
 }  // namespace

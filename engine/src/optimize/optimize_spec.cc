@@ -213,7 +213,7 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
     if (is_object) {
       b->OnlyKeys({"name", "poll", "barrier", "initial_mesh", "expansion", "contraction", "mesh_tolerance",
                    "max_evaluations", "max_iterations", "opportunistic", "stall_iterations", "stall_tolerance",
-                   "variable_projection"});
+                   "variable_projection", "search"});
       const std::string poll = b->String("poll", "gps_2n");
       if (poll == "gps_2n") o.pattern.poll = PatternSearchOptions::Poll::kGps2N;
       else if (poll == "mads_orthogonal") o.pattern.poll = PatternSearchOptions::Poll::kMadsOrthogonal;
@@ -233,6 +233,12 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
           static_cast<int>(b->IntegerIn("stall_iterations", 0, 100000000, o.pattern.stall_iterations));
       o.pattern.stall_tolerance = b->Number("stall_tolerance", o.pattern.stall_tolerance);
       o.pattern.variable_projection = b->Bool("variable_projection", o.pattern.variable_projection);
+      if (b->Has("search")) {
+        const std::string search = b->String("search");
+        if (search == "none") o.pattern.search = PatternSearchOptions::Search::kNone;
+        else if (search == "model") o.pattern.search = PatternSearchOptions::Search::kModel;
+        else b->At("search").Fail("unknown search '" + search + "' (known: none, model)");
+      }
     }
   } else if (name == "cobyla") {
     s->backend = BackendKind::kCobyla;

@@ -82,6 +82,19 @@ struct PatternSearchOptions {
   // start and after every poll that moved an incumbent, and the budgets count the polled
   // variables only (n = polled). false: poll every variable.
   bool variable_projection = true;
+  // Ours (a search step, MATLAB's SearchFcn, NOMAD's quadratic-model search): kModel, after a
+  // poll that failed with all 2n points evaluated, fits a quadratic model of f in the polled
+  // variables (central-difference gradient and curvatures from the poll points, BFGS-updated
+  // between such polls) and linear models of the constraints (rows with equal bounds sorted,
+  // so the strict formulation's eigenvalue rows are continuous), and evaluates the model's
+  // constrained minimiser within 4 mesh sizes, clipped to the box, with one second-order
+  // correction when that point is infeasible (without f's model, from an infeasible centre: a
+  // model of h). From a feasible centre the last model is also tried before each poll, which is
+  // skipped when its point is taken. Points are taken or rejected by the poll's barrier rules;
+  // a taken one keeps the mesh. Poll points are then evaluated in full (their c feed the
+  // constraint models). kNone: MATLAB's default, no search (bit-identical to before).
+  enum class Search { kNone, kModel };
+  Search search = Search::kNone;
   std::uint64_t seed = 1;       // MADS directions
 };
 
@@ -115,6 +128,8 @@ struct PatternSearchDetails {
   double final_mesh = 0;
   int successful_polls = 0;
   bool phase_one = false;       // extreme barrier from an infeasible start
+  int model_searches = 0;       // search: model, points evaluated
+  int model_successes = 0;      // of which taken as a (better) incumbent
 };
 struct CobylaDetails {
   int nlopt_result = 0;         // nlopt_result
