@@ -235,7 +235,10 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>) {
         // the batch wrote), but the answers leave only after the commit.
         let mut answers: Vec<Box<dyn FnOnce(Result<(), String>)>> = Vec::new();
         let outcome = (|| -> rusqlite::Result<()> {
-            let tx = conn.unchecked_transaction()?;
+            // IMMEDIATE: the write lock is taken at the start, where the busy handler waits out
+            // a restarting checkpoint (`checkpoint`). A deferred transaction read first and then
+            // failed at once (SQLITE_BUSY, no wait) to upgrade after the WAL had been restarted.
+            let tx = rusqlite::Transaction::new_unchecked(&conn, rusqlite::TransactionBehavior::Immediate)?;
             for op in batch {
                 apply(&tx, &op)?;
                 match op {
@@ -277,18 +280,41 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>) {
     }
 }
 
+/// WAL frames (pages) from which on a checkpoint also restarts the WAL: 32 768 frames of the
+/// default 4 KiB pages, 128 MiB (the file is reused; `journal_size_limit` caps it at 256 MiB).
+const WAL_RESTART_FRAMES: i64 = 32_768;
+
 /// Copies committed WAL frames back into the database a few times a second (PASSIVE: never
-/// blocks the writer). The WAL restarts from its beginning after a complete checkpoint.
+/// blocks the writer), and restarts the WAL when it is long (`checkpoint`).
 fn checkpoint_loop(conn: Connection) {
     loop {
         thread::sleep(std::time::Duration::from_millis(200));
-        let r = conn.query_row("PRAGMA wal_checkpoint(PASSIVE)", [], |row| {
-            Ok((row.get::<_, i64>(0)?, row.get::<_, i64>(1)?, row.get::<_, i64>(2)?))
-        });
-        if let Err(e) = r {
+        if let Err(e) = checkpoint(&conn, WAL_RESTART_FRAMES) {
             tracing::warn!(error = %e, "job store checkpoint");
         }
     }
+}
+
+/// One checkpoint; returns the WAL's frames before it. The WAL only starts again from its
+/// beginning when a writer finds every frame of it copied, which a PASSIVE checkpoint never
+/// achieves while the writer commits without pause: under sustained load the WAL grew without
+/// bound (5.6 GB in 100 s at 4 700 jobs/s), and with it the cost of every page lookup in it
+/// (the server's CPU per job rose by half within a minute). From `restart_frames` frames on, a
+/// second PASSIVE checkpoint copies what was committed during the first, and a RESTART one
+/// waits for the writer's transaction, copies the few frames since and restarts the WAL. It
+/// holds the writer only for that: on this machine at full load, every ~2 s, 16 ms median (one
+/// transaction of the writer took 35 ms, against 80 ms with TRUNCATE, whose truncation of the
+/// file is slow on this discard-mounted disk). Requires the writer's IMMEDIATE transactions.
+fn checkpoint(conn: &Connection, restart_frames: i64) -> rusqlite::Result<i64> {
+    let frames = |mode: &str| conn.query_row(&format!("PRAGMA wal_checkpoint({mode})"), [], |row| row.get::<_, i64>(1));
+    let log = frames("PASSIVE")?;
+    if log >= restart_frames {
+        frames("PASSIVE")?;
+        let started = std::time::Instant::now();
+        frames("RESTART")?;
+        tracing::debug!(frames = log, ms = started.elapsed().as_secs_f64() * 1e3, "job store WAL restarted");
+    }
+    Ok(log)
 }
 
 impl Store {
@@ -299,6 +325,9 @@ impl Store {
         let conn = Connection::open(path).map_err(err)?;
         conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
         conn.pragma_update(None, "synchronous", if full_sync { "FULL" } else { "NORMAL" }).map_err(err)?;
+        // 64 MiB of page cache (SQLite's default is 2 MiB): the job-id index of a store with a
+        // million jobs stays in memory; admissions and lookups are random in it.
+        conn.pragma_update(None, "cache_size", -65536i64).map_err(err)?;
         conn.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
         if let Some(rows) = migrate(&conn).map_err(err)? {
             tracing::info!(rows, store = %path.display(), "job store converted to the rowid schema");
@@ -307,7 +336,7 @@ impl Store {
         let checkpointer = Connection::open(path).map_err(err)?;
         checkpointer.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
         conn.pragma_update(None, "wal_autocheckpoint", 0).map_err(err)?;
-        conn.pragma_update(None, "journal_size_limit", 64i64 << 20).map_err(err)?;
+        conn.pragma_update(None, "journal_size_limit", 256i64 << 20).map_err(err)?;
         let unfinished = conn
             .prepare(&format!("{SELECT} WHERE state IN ('queued', 'running') ORDER BY submitted_at"))
             .and_then(|mut s| s.query_map([], row_to_job)?.collect::<rusqlite::Result<Vec<_>>>())
@@ -493,6 +522,72 @@ mod tests {
         drop(tx);
         assert_eq!(rx.iter().filter(|inserted| *inserted).count(), 200);
         assert!(store.flush_blocking(std::time::Duration::from_secs(10)));
+    }
+
+    #[test]
+    fn the_wal_is_emptied_while_the_writer_never_pauses() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.db");
+        let (store, _) = Store::open(&path, 10, false).unwrap();
+        let checkpointer = Connection::open(&path).unwrap();
+        checkpointer.busy_timeout(std::time::Duration::from_secs(5)).unwrap();
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicU32::new(0));
+        let writer = {
+            let (store, stop, done) = (store.clone(), stop.clone(), done.clone());
+            thread::spawn(move || {
+                let mut result = reply();
+                result.result_json = format!(r#"{{"status":"ok","pad":"{}"}}"#, "r".repeat(8000));
+                let mut n: u32 = 0;
+                while !stop.load(std::sync::atomic::Ordering::SeqCst) {
+                    let mut id = [0u8; 16];
+                    id[..4].copy_from_slice(&n.to_le_bytes());
+                    let mut job = new_job(0, "h");
+                    job.job_id = JobId(id);
+                    store.admit_then(job, true, Box::new(|_| {}));
+                    assert_eq!(store.finish_blocking(JobId(id), result.clone()), Ok(true), "job {n}");
+                    n += 1;
+                    done.store(n, std::sync::atomic::Ordering::SeqCst);
+                }
+                n
+            })
+        };
+        const RESTART: i64 = 512;
+        let wal = dir.path().join("s.db-wal");
+        let wal_bytes = || std::fs::metadata(&wal).map(|m| m.len()).unwrap_or(0);
+        let mut log = 0;
+        for _ in 0..20_000 {
+            log = checkpoint(&checkpointer, RESTART).unwrap();
+            if log >= RESTART || writer.is_finished() {
+                break;
+            }
+            thread::sleep(std::time::Duration::from_millis(1));
+        }
+        if writer.is_finished() {
+            writer.join().unwrap();
+            panic!("the writer stopped");
+        }
+        assert!(log >= RESTART, "the writer never filled {RESTART} WAL frames");
+        // Restarted: the writer's next commits fill it again from its first frame (with PASSIVE
+        // checkpoints alone the frame count only grew, and the file with it).
+        let n0 = done.load(std::sync::atomic::Ordering::SeqCst);
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        while done.load(std::sync::atomic::Ordering::SeqCst) < n0 + 3 && !writer.is_finished() && std::time::Instant::now() < deadline {
+            thread::sleep(std::time::Duration::from_millis(1));
+        }
+        let after = checkpoint(&checkpointer, i64::MAX).unwrap();
+        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        let jobs = writer.join().unwrap();
+        assert!(after < log / 2, "{after} WAL frames right after a restart at {log}");
+        assert!(wal_bytes() < 4 * RESTART as u64 * 4200, "WAL file {} bytes", wal_bytes());
+        // Nothing committed was lost by it.
+        let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
+        for n in [0u32, jobs / 2, jobs - 1] {
+            let mut id = [0u8; 16];
+            id[..4].copy_from_slice(&n.to_le_bytes());
+            let j = rt.block_on(store.get(JobId(id))).unwrap().expect("committed job");
+            assert_eq!(j.state, State::Succeeded);
+        }
     }
 
     /// The schema and index of the stores written before the rowid table.
