@@ -394,12 +394,12 @@ def test_cyclone_dds_client_submits_a_job_and_reads_statuses_results_and_plant_s
 
 
 def test_a_job_answered_within_the_status_delay_publishes_its_result_alone(env):
-    """Under the default status delay (5 ms) a job answered sooner publishes no status, only its
-    result (which holds its final state); a longer job has its running and final statuses. Read
-    with Cyclone DDS, which sees the raw topics (the SDK's LookupStatus falls back to the
-    result)."""
+    """A job answered within the status delay publishes no status, only its result (which holds
+    its final state); a longer job has its running and final statuses. Read with Cyclone DDS,
+    which sees the raw topics (the SDK's LookupStatus falls back to the result). The delay is
+    200 ms here, not the default 5: a fresh server's first small job took 9 ms once."""
     assert os.path.exists(CYCLONE), "cyclone_client not built (is cyclonedds-dev installed?)"
-    env.server("s1")
+    env.server("s1", status_delay_ms=200)
     fast = "d1" * 16
     r = cyclone(env, "job", env.write("fast.json", small_job()), "--id", fast, "--wait", "60", timeout=90)
     assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
@@ -412,7 +412,7 @@ def test_a_job_answered_within_the_status_delay_publishes_its_result_alone(env):
     r = env.cli("cancel", fast, "--wait", "10")
     assert r.returncode == 0 and f"cancel delivered for {fast} to s1" in r.stdout, (r.stdout, r.stderr)
     slow = "d2" * 16
-    r = cyclone(env, "job", env.write("slow.json", long_job(duration=100.0)), "--id", slow, "--wait", "60", timeout=90)
+    r = cyclone(env, "job", env.write("slow.json", long_job(duration=1500.0)), "--id", slow, "--wait", "60", timeout=90)
     assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
     assert "status running server=s1" in r.stderr and "status succeeded server=s1" in r.stderr, r.stderr[-2000:]
 

@@ -240,6 +240,10 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
 
   ~Impl() override {
     if (participant != nullptr) {
+      // Requests written but not yet acknowledged by a server (a client that stopped waiting
+      // and closes at once) would die with the writer: the server would never run them, and
+      // a later lookup or resubmission of the id would find nothing. Bounded wait.
+      if (request_writer != nullptr) request_writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2.0));
       for (auto* r : {status_reader, result_reader, info_reader}) {
         if (r) r->set_listener(nullptr);
       }
