@@ -16,6 +16,8 @@ MODESHAPER_LIB_DIR="$ROOT/$BUILD/engine" MODESHAPER_BUS_LIB_DIR="$ROOT/$BUILD/se
 CLI="$BUILD/clients/cli/modeshaper"
 WORK=$(mktemp -d /tmp/modeshaper-demo.XXXXXX)
 export MODESHAPER_DDS_DOMAIN=${MODESHAPER_DDS_DOMAIN:-$((20 + $$ % 80))}
+# As deploy/systemd/modeshaperd@.service: a larger glibc per-thread free-block cache (Ipopt).
+export GLIBC_TUNABLES=${GLIBC_TUNABLES:-glibc.malloc.tcache_count=64}
 PIDS=()
 cleanup() {
   for pid in "${PIDS[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done

@@ -186,6 +186,9 @@ spec:
               value: /etc/modeshaper/fastdds/modeshaper.xml
             - name: MODESHAPERD_HTTP
               value: 127.0.0.1:9464
+            # glibc per-thread free-block cache: 8-13 % less CPU per Ipopt trial (docs/benchmarks.md)
+            - name: GLIBC_TUNABLES
+              value: glibc.malloc.tcache_count=64
           ports:
             - name: metrics
               containerPort: 9464
