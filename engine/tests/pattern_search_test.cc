@@ -123,12 +123,10 @@ TEST(PatternSearch, ReadsTheVariableProjectionSwitch) {
   }
 }
 
-// Forwards to a DesignNlp, counting the calls; with objective_alone false its EvaluateObjective
-// reports "cannot evaluate f alone", so pattern search evaluates every point in full (the
-// search without its objective-first rejection).
-class CountingNlp : public Nlp {
+// An Nlp that forwards its shape to another; the test wrappers below override the evaluations.
+class ForwardingNlp : public Nlp {
  public:
-  CountingNlp(const Nlp& inner, bool objective_alone) : inner_(inner), objective_alone_(objective_alone) {}
+  explicit ForwardingNlp(const Nlp& inner) : inner_(inner) {}
   int variables() const override { return inner_.variables(); }
   int constraints() const override { return inner_.constraints(); }
   const Eigen::VectorXd& lower() const override { return inner_.lower(); }
@@ -138,6 +136,17 @@ class CountingNlp : public Nlp {
   const Eigen::VectorXd& scale() const override { return inner_.scale(); }
   bool smooth() const override { return inner_.smooth(); }
   bool gauss_newton() const override { return inner_.gauss_newton(); }
+
+ protected:
+  const Nlp& inner_;
+};
+
+// Forwards to a DesignNlp, counting the calls; with objective_alone false its EvaluateObjective
+// reports "cannot evaluate f alone", so pattern search evaluates every point in full (the
+// search without its objective-first rejection).
+class CountingNlp : public ForwardingNlp {
+ public:
+  CountingNlp(const Nlp& inner, bool objective_alone) : ForwardingNlp(inner), objective_alone_(objective_alone) {}
   bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const override {
     ++full;
     return inner_.Evaluate(x, derivatives, out);
@@ -150,7 +159,6 @@ class CountingNlp : public Nlp {
   mutable int full = 0, objective = 0;
 
  private:
-  const Nlp& inner_;
   bool objective_alone_;
 };
 
@@ -275,18 +283,9 @@ class BallNlp : public Nlp {
 };
 
 // Forwards to an Nlp and records every point evaluated in full with its f and violation h.
-class RecordingNlp : public Nlp {
+class RecordingNlp : public ForwardingNlp {
  public:
-  explicit RecordingNlp(const Nlp& inner) : inner_(inner) {}
-  int variables() const override { return inner_.variables(); }
-  int constraints() const override { return inner_.constraints(); }
-  const Eigen::VectorXd& lower() const override { return inner_.lower(); }
-  const Eigen::VectorXd& upper() const override { return inner_.upper(); }
-  const Eigen::VectorXd& constraint_lower() const override { return inner_.constraint_lower(); }
-  const Eigen::VectorXd& constraint_upper() const override { return inner_.constraint_upper(); }
-  const Eigen::VectorXd& scale() const override { return inner_.scale(); }
-  bool smooth() const override { return inner_.smooth(); }
-  bool gauss_newton() const override { return inner_.gauss_newton(); }
+  explicit RecordingNlp(const Nlp& inner) : ForwardingNlp(inner) {}
   bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const override {
     if (!inner_.Evaluate(x, derivatives, out)) return false;
     points.push_back({x, out->f, Violation(inner_, x, out->c)});
@@ -298,9 +297,6 @@ class RecordingNlp : public Nlp {
     double f, h;
   };
   mutable std::vector<Point> points;
-
- private:
-  const Nlp& inner_;
 };
 
 SolverOptions WithSearch(PatternSearchOptions::Search search, PatternSearchOptions::Barrier barrier) {
