@@ -63,6 +63,10 @@ pub struct Flags {
     /// a job that ends sooner publishes no status, only its result (0: publish every state)
     #[arg(long, env = "MODESHAPERD_STATUS_DELAY_MS")]
     pub status_delay_ms: Option<f64>,
+    /// how long the engine, store and publisher threads keep checking an empty queue before
+    /// they sleep, microseconds: less latency per job at a little CPU (0: sleep at once)
+    #[arg(long, env = "MODESHAPERD_IDLE_SPIN_US")]
+    pub idle_spin_us: Option<u64>,
     /// finished jobs kept on the bus at least (answers per writer generation; late joiners
     /// read them from there, older ones are answered from the store on resubmission)
     #[arg(long, env = "MODESHAPERD_BUS_RETENTION_JOBS")]
@@ -91,6 +95,7 @@ pub struct File {
     pub republish_limit: Option<u64>,
     pub store_synchronous: Option<String>,
     pub status_delay_ms: Option<f64>,
+    pub idle_spin_us: Option<u64>,
     pub bus_retention_jobs: Option<u64>,
     pub bus_retention_s: Option<f64>,
 }
@@ -120,6 +125,7 @@ pub struct Config {
     /// SQLite `synchronous` of the job store: false = NORMAL, true = FULL.
     pub store_full_sync: bool,
     pub status_delay_s: f64,
+    pub idle_spin: std::time::Duration,
     pub bus_retention_jobs: u64,
     pub bus_retention_s: f64,
 }
@@ -128,6 +134,9 @@ pub const DEFAULT_QUEUE_CAPACITY: u32 = 4096;
 pub const DEFAULT_MAX_REQUEST_BYTES: u64 = 4 << 20;
 pub const DEFAULT_MAX_JOB_SECONDS: f64 = 3600.0;
 pub const DEFAULT_PROGRESS_HZ: f64 = 4.0;
+/// docs/benchmarks.md, service: p50 527-551 -> 424-519 us at no throughput cost; 100 us cost
+/// throughput CPU (+20-30 % per job on 2 cores).
+pub const DEFAULT_IDLE_SPIN_US: u64 = 30;
 pub const DEFAULT_HTTP: &str = "127.0.0.1:9464";
 pub const DEFAULT_SHUTDOWN_GRACE_S: f64 = 10.0;
 pub const DEFAULT_REPUBLISH_LIMIT: u64 = 10_000;
@@ -229,6 +238,10 @@ impl Config {
         if !(0.0..=60_000.0).contains(&status_delay_ms) {
             return Err(bad("status_delay_ms", status_delay_ms, "must be in 0..=60000"));
         }
+        let idle_spin_us = f.idle_spin_us.or(file.idle_spin_us).unwrap_or(DEFAULT_IDLE_SPIN_US);
+        if idle_spin_us > 1000 {
+            return Err(bad("idle_spin_us", idle_spin_us, "must be in 0..=1000"));
+        }
         let bus_retention_jobs = f.bus_retention_jobs.or(file.bus_retention_jobs).unwrap_or(DEFAULT_BUS_RETENTION_JOBS);
         if !(1..=MAX_BUS_RETENTION_JOBS).contains(&bus_retention_jobs) {
             return Err(bad(
@@ -258,6 +271,7 @@ impl Config {
             republish_limit: f.republish_limit.or(file.republish_limit).unwrap_or(DEFAULT_REPUBLISH_LIMIT),
             store_full_sync,
             status_delay_s: status_delay_ms / 1e3,
+            idle_spin: std::time::Duration::from_micros(idle_spin_us),
             bus_retention_jobs,
             bus_retention_s,
         })
@@ -292,6 +306,7 @@ mod tests {
             (Flags { domain: Some(900), ..Flags::default() }, "domain = 900"),
             (Flags { store_synchronous: Some("off".into()), ..Flags::default() }, "store_synchronous = off"),
             (Flags { status_delay_ms: Some(-1.0), ..Flags::default() }, "status_delay_ms = -1"),
+            (Flags { idle_spin_us: Some(5000), ..Flags::default() }, "idle_spin_us = 5000"),
             (Flags { bus_retention_jobs: Some(0), ..Flags::default() }, "bus_retention_jobs = 0"),
             (Flags { bus_retention_jobs: Some(200_000), ..Flags::default() }, "bus_retention_jobs = 200000"),
             (Flags { bus_retention_s: Some(0.5), ..Flags::default() }, "bus_retention_s = 0.5"),

@@ -456,13 +456,13 @@ fn finish(
 
 fn publisher_loop(shared: Arc<Shared>) {
     loop {
-        let batch: Vec<Committed> = {
-            let mut replies = shared.publish.replies.lock().unwrap();
-            while replies.is_empty() {
-                replies = shared.publish.ready.wait(replies).unwrap();
+        let batch: Vec<Committed> = take_spinning(&shared.publish.replies, &shared.publish.ready, shared.cfg.idle_spin, |q| {
+            if q.is_empty() {
+                None
+            } else {
+                Some(q.drain(..).collect())
             }
-            replies.drain(..).collect()
-        };
+        });
         for c in batch {
             shared.retain(&c.id);
             shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
@@ -536,17 +536,41 @@ fn work(shared: &Arc<Shared>, q: Queued) {
     finish(shared, q.id, &client_id, reply, identity, arrived, final_status);
 }
 
+/// What `take` finds in `queue`, waiting on `ready` for it; an empty queue is first checked
+/// again for `spin` (a bounded busy wait: a sleeping thread here is woken in tens of µs, much
+/// more when its vCPU has gone idle, and a small job crosses three such hand-offs).
+pub(crate) fn take_spinning<T, R>(
+    queue: &Mutex<VecDeque<T>>,
+    ready: &Condvar,
+    spin: Duration,
+    mut take: impl FnMut(&mut VecDeque<T>) -> Option<R>,
+) -> R {
+    if !spin.is_zero() {
+        let until = Instant::now() + spin;
+        loop {
+            if let Ok(mut q) = queue.try_lock() {
+                if let Some(r) = take(&mut q) {
+                    return r;
+                }
+            }
+            if Instant::now() >= until {
+                break;
+            }
+            std::hint::spin_loop();
+        }
+    }
+    let mut q = queue.lock().unwrap();
+    loop {
+        if let Some(r) = take(&mut q) {
+            return r;
+        }
+        q = ready.wait(q).unwrap();
+    }
+}
+
 fn worker_loop(shared: Arc<Shared>) {
     loop {
-        let q = {
-            let mut jobs = shared.work.jobs.lock().unwrap();
-            loop {
-                if let Some(q) = jobs.pop_front() {
-                    break q;
-                }
-                jobs = shared.work.ready.wait(jobs).unwrap();
-            }
-        };
+        let q = take_spinning(&shared.work.jobs, &shared.work.ready, shared.cfg.idle_spin, |q| q.pop_front());
         work(&shared, q);
     }
 }
@@ -677,7 +701,7 @@ pub fn hard_exit(code: i32) -> ! {
 
 /// Runs the server until SIGTERM or SIGINT.
 pub async fn run(cfg: Config) -> Result<(), String> {
-    let (store, recovery) = Store::open(&cfg.store, cfg.republish_limit as usize, cfg.store_full_sync)?;
+    let (store, recovery) = Store::open(&cfg.store, cfg.republish_limit as usize, cfg.store_full_sync, cfg.idle_spin)?;
     let (inbound_tx, mut inbound) = mpsc::unbounded_channel();
     let bus = Bus::open(cfg.domain, &cfg.server_id, cfg.dds_profiles.as_ref().and_then(|p| p.to_str()), inbound_tx)
         .map_err(|e| format!("dds: {e}"))?;
@@ -775,4 +799,29 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         hard_exit(0);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_spinning_take_gets_what_arrives_while_it_spins_and_after_it_sleeps() {
+        let queue = Arc::new((Mutex::new(VecDeque::new()), Condvar::new()));
+        for (spin_us, delay_ms) in [(0u64, 0u64), (0, 20), (50_000, 5), (50, 30)] {
+            let q = queue.clone();
+            let producer = std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(delay_ms));
+                q.0.lock().unwrap().push_back(delay_ms);
+                q.1.notify_one();
+            });
+            let got = take_spinning(&queue.0, &queue.1, Duration::from_micros(spin_us), |v| v.pop_front());
+            assert_eq!(got, delay_ms, "spin {spin_us} us, item after {delay_ms} ms");
+            producer.join().unwrap();
+        }
+        // A take that finds nothing takes nothing.
+        queue.0.lock().unwrap().push_back(7);
+        assert_eq!(take_spinning(&queue.0, &queue.1, Duration::from_micros(10), |v| v.pop_front()), 7);
+        assert!(queue.0.lock().unwrap().is_empty());
+    }
 }

@@ -219,11 +219,28 @@ fn admit(conn: &Connection, job: &NewJob, insert: bool) -> rusqlite::Result<Admi
     Ok(Admission::Inserted)
 }
 
+/// The next operation; an empty channel is checked again for `spin` before the thread sleeps
+/// (as `server::take_spinning`). None once every sender is gone.
+fn next_op(ops: &mpsc::Receiver<Op>, spin: std::time::Duration) -> Option<Op> {
+    if !spin.is_zero() {
+        let until = std::time::Instant::now() + spin;
+        loop {
+            match ops.try_recv() {
+                Ok(op) => return Some(op),
+                Err(mpsc::TryRecvError::Disconnected) => return None,
+                Err(mpsc::TryRecvError::Empty) if std::time::Instant::now() >= until => break,
+                Err(mpsc::TryRecvError::Empty) => std::hint::spin_loop(),
+            }
+        }
+    }
+    ops.recv().ok()
+}
+
 /// `open`: the jobs admitted (or recovered) and not answered yet; only these take a reply, so
 /// a job that ran before its admission was decided (see server.rs) can never overwrite the
 /// stored answer of an earlier job with the same id.
-fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>) {
-    while let Ok(first) = ops.recv() {
+fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin: std::time::Duration) {
+    while let Some(first) = next_op(&ops, spin) {
         let mut batch = vec![first];
         while batch.len() < MAX_BATCH {
             match ops.try_recv() {
@@ -320,7 +337,8 @@ fn checkpoint(conn: &Connection, restart_frames: i64) -> rusqlite::Result<i64> {
 impl Store {
     /// Opens (creating if needed) the store and reads what a restarted server must pick up.
     /// `full_sync`: SQLite synchronous=FULL (an fsync per commit) instead of NORMAL.
-    pub fn open(path: &Path, republish_limit: usize, full_sync: bool) -> Result<(Store, Recovery), String> {
+    /// `idle_spin`: how long the store thread checks an empty queue again before it sleeps.
+    pub fn open(path: &Path, republish_limit: usize, full_sync: bool, idle_spin: std::time::Duration) -> Result<(Store, Recovery), String> {
         let err = |e: rusqlite::Error| format!("job store {}: {e}", path.display());
         let conn = Connection::open(path).map_err(err)?;
         conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
@@ -347,7 +365,7 @@ impl Store {
             .map_err(err)?;
         let (tx, rx) = mpsc::channel();
         let open: HashSet<JobId> = unfinished.iter().map(|j| j.job_id).collect();
-        thread::Builder::new().name("job-store".into()).spawn(move || run(conn, rx, open)).map_err(|e| e.to_string())?;
+        thread::Builder::new().name("job-store".into()).spawn(move || run(conn, rx, open, idle_spin)).map_err(|e| e.to_string())?;
         thread::Builder::new()
             .name("job-store-ckpt".into())
             .spawn(move || checkpoint_loop(checkpointer))
@@ -447,7 +465,7 @@ mod tests {
     #[tokio::test]
     async fn admission_inserts_once_then_reports_the_existing_job() {
         let dir = tempfile::tempdir().unwrap();
-        let (store, rec) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
+        let (store, rec) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
         assert!(rec.unfinished.is_empty() && rec.finished.is_empty());
         assert!(matches!(store.admit(new_job(1, "h1"), true).await.unwrap(), Admission::Inserted));
         match store.admit(new_job(1, "h2"), true).await.unwrap() {
@@ -463,7 +481,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
         {
-            let (store, _) = Store::open(&path, 10, false).unwrap();
+            let (store, _) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
             store.admit(new_job(1, "h1"), true).await.unwrap();
             store.admit(new_job(2, "h2"), true).await.unwrap();
             store.admit(new_job(3, "h3"), true).await.unwrap();
@@ -471,7 +489,7 @@ mod tests {
             let s = store.clone();
             tokio::task::spawn_blocking(move || s.finish_blocking(JobId([1; 16]), reply())).await.unwrap().unwrap();
         }
-        let (store, rec) = Store::open(&path, 10, false).unwrap();
+        let (store, rec) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
         let ids: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
         assert_eq!(ids, vec![2, 3]);
         assert_eq!(rec.finished.len(), 1);
@@ -483,7 +501,7 @@ mod tests {
     #[tokio::test]
     async fn a_reply_is_recorded_only_for_an_admitted_unanswered_job() {
         let dir = tempfile::tempdir().unwrap();
-        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
+        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
         // Never admitted: nothing is written.
         let s = store.clone();
         let never = tokio::task::spawn_blocking(move || s.finish_blocking(JobId([9; 16]), reply())).await.unwrap();
@@ -510,7 +528,7 @@ mod tests {
         // The server queues a job before its admission committed; the store applies the
         // admission first (FIFO), even when both land in one group commit.
         let dir = tempfile::tempdir().unwrap();
-        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
+        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::from_micros(50)).unwrap();
         let (tx, rx) = std::sync::mpsc::channel();
         for i in 0..200u8 {
             let tx = tx.clone();
@@ -528,7 +546,7 @@ mod tests {
     fn the_wal_is_emptied_while_the_writer_never_pauses() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
-        let (store, _) = Store::open(&path, 10, false).unwrap();
+        let (store, _) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
         let checkpointer = Connection::open(&path).unwrap();
         checkpointer.busy_timeout(std::time::Duration::from_secs(5)).unwrap();
         let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -627,7 +645,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
             conn.execute(ins, params![&[1u8; 16][..], "h1", "succeeded", 1.0, Some(1.5), Some(r#"{"status":"ok"}"#)]).unwrap();
             conn.execute(ins, params![&[2u8; 16][..], "h2", "running", 2.0, None::<f64>, None::<String>]).unwrap();
         }
-        let (store, rec) = Store::open(&path, 10, false).unwrap();
+        let (store, rec) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
         let unfinished: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
         assert_eq!(unfinished, vec![2, 3]);
         assert_eq!(rec.finished.len(), 1);
@@ -663,7 +681,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
         assert_eq!(order, vec![1, 2, 3, 4]);
         // Opening again changes nothing.
         drop(conn);
-        let (_, rec) = Store::open(&path, 10, false).unwrap();
+        let (_, rec) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
         assert_eq!((rec.unfinished.len(), rec.finished.len()), (2, 2));
     }
 
@@ -671,7 +689,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
     fn the_open_jobs_index_serves_recovery() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
-        drop(Store::open(&path, 10, false).unwrap());
+        drop(Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap());
         let conn = Connection::open(&path).unwrap();
         let plan: Vec<String> = conn
             .prepare(&format!("EXPLAIN QUERY PLAN {SELECT} WHERE state IN ('queued', 'running') ORDER BY submitted_at"))
@@ -700,7 +718,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
     fn store_cost_per_job() {
         let jobs: usize = std::env::var("STORE_COST_JOBS").ok().and_then(|v| v.parse().ok()).unwrap_or(40_000);
         let dir = tempfile::tempdir().unwrap();
-        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false).unwrap();
+        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
         let job_json = format!(r#"{{"kind":"simulate","spec":{{"pad":"{}"}}}}"#, "x".repeat(170));
         let mut result = reply();
         result.result_json = format!(r#"{{"status":"ok","result":{{"pad":"{}"}}}}"#, "y".repeat(1400));
@@ -760,7 +778,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
         if let Ok(arg) = std::env::var(KILL9_CHILD) {
             let (path, full) = arg.split_once(',').map_or((arg.as_str(), false), |(p, f)| (p, f == "full"));
             let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
-            let (store, _) = Store::open(Path::new(path), 10, full).unwrap();
+            let (store, _) = Store::open(Path::new(path), 10, full, std::time::Duration::ZERO).unwrap();
             for i in 0..100u8 {
                 assert!(matches!(rt.block_on(store.admit(new_job(i, "h"), true)).unwrap(), Admission::Inserted));
                 assert_eq!(store.finish_blocking(JobId([i; 16]), reply()), Ok(true));
@@ -795,7 +813,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
             }
             child.kill().unwrap(); // SIGKILL
             child.wait().unwrap();
-            let (_, rec) = Store::open(&path, 1000, false).unwrap();
+            let (_, rec) = Store::open(&path, 1000, false, std::time::Duration::ZERO).unwrap();
             assert_eq!(rec.finished.len(), 100, "{mode}");
             assert!(rec.finished.iter().all(|j| j.reply.as_ref() == Some(&reply())), "{mode}");
             let unfinished: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
