@@ -87,6 +87,9 @@ struct SubmitOptions {
   std::string target;             // server id; empty: the least loaded server serving the kind
   std::optional<JobId> job_id;    // empty: a fresh random id
   double deadline_s = 0;          // run-time budget; 0: the server's limit
+  // Called for each status the server publishes for the job (queued, running with progress,
+  // the final state). A job answered within the server's status_delay_ms has no status: its
+  // Outcome (the future) is the only answer, and Job::status() takes its state from it.
   ProgressFn progress;
 };
 
