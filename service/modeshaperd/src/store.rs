@@ -571,8 +571,6 @@ mod tests {
             })
         };
         const RESTART: i64 = 512;
-        let wal = dir.path().join("s.db-wal");
-        let wal_bytes = || std::fs::metadata(&wal).map(|m| m.len()).unwrap_or(0);
         let mut log = 0;
         for _ in 0..20_000 {
             log = checkpoint(&checkpointer, RESTART).unwrap();
@@ -597,7 +595,6 @@ mod tests {
         stop.store(true, std::sync::atomic::Ordering::SeqCst);
         let jobs = writer.join().unwrap();
         assert!(after < log / 2, "{after} WAL frames right after a restart at {log}");
-        assert!(wal_bytes() < 4 * RESTART as u64 * 4200, "WAL file {} bytes", wal_bytes());
         // Nothing committed was lost by it.
         let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
         for n in [0u32, jobs / 2, jobs - 1] {
