@@ -9,6 +9,7 @@ pub mod job;
 pub mod metrics;
 pub mod retention;
 pub mod server;
+pub mod spin;
 pub mod store;
 
 use config::{Config, LogFormat};

@@ -263,6 +263,12 @@ impl Shared {
         self.cfg.status_delay_s == 0.0
     }
 
+    /// Whether a finished job's answer carries a final status: when every state is one, or
+    /// when a status of it was published (`announced`, read once nothing can announce it any more).
+    fn final_status(&self, announced: &AtomicU8) -> bool {
+        self.every_status() || announced.load(SeqCst) != 0
+    }
+
     /// `active` is already in the active map (and counted as queued).
     fn enqueue(&self, id: JobId, client_id: &str, announced: &AtomicU8, job_json: String, deadline_s: f64) {
         let busy_workers = self.metrics.running.load(Relaxed) >= self.cfg.workers as u64;
@@ -416,7 +422,7 @@ fn cancel(shared: &Arc<Shared>, id: JobId, client_id: &str) {
             wall_time_s: a.arrived.elapsed().as_secs_f64(),
         };
         let shared = shared.clone();
-        let final_status = shared.every_status() || a.announced.load(SeqCst) != 0;
+        let final_status = shared.final_status(&a.announced);
         finish(&shared, id, &a.client_id, reply, a.identity, a.arrived, final_status);
     }
 }
@@ -532,32 +538,15 @@ fn work(shared: &Arc<Shared>, q: Queued) {
     }
     tracing::debug!(job = %q.id, state = reply.state.name(), seconds = reply.wall_time_s, "finished");
     // Read after the removal: the ticker can no longer announce it.
-    let final_status = shared.every_status() || announced.load(SeqCst) != 0;
+    let final_status = shared.final_status(&announced);
     finish(shared, q.id, &client_id, reply, identity, arrived, final_status);
 }
 
 /// What `take` finds in `queue`, waiting on `ready` for it; an empty queue is first checked
-/// again for `spin` (a bounded busy wait: a sleeping thread here is woken in tens of µs, much
-/// more when its vCPU has gone idle, and a small job crosses three such hand-offs).
-pub(crate) fn take_spinning<T, R>(
-    queue: &Mutex<VecDeque<T>>,
-    ready: &Condvar,
-    spin: Duration,
-    mut take: impl FnMut(&mut VecDeque<T>) -> Option<R>,
-) -> R {
-    if !spin.is_zero() {
-        let until = Instant::now() + spin;
-        loop {
-            if let Ok(mut q) = queue.try_lock() {
-                if let Some(r) = take(&mut q) {
-                    return r;
-                }
-            }
-            if Instant::now() >= until {
-                break;
-            }
-            std::hint::spin_loop();
-        }
+/// again for `spin` (`spin::spin_for`).
+fn take_spinning<T, R>(queue: &Mutex<VecDeque<T>>, ready: &Condvar, spin: Duration, mut take: impl FnMut(&mut VecDeque<T>) -> Option<R>) -> R {
+    if let Some(r) = crate::spin::spin_for(spin, || queue.try_lock().ok().and_then(|mut q| take(&mut q))) {
+        return r;
     }
     let mut q = queue.lock().unwrap();
     loop {

@@ -220,20 +220,9 @@ fn admit(conn: &Connection, job: &NewJob, insert: bool) -> rusqlite::Result<Admi
 }
 
 /// The next operation; an empty channel is checked again for `spin` before the thread sleeps
-/// (as `server::take_spinning`). None once every sender is gone.
+/// (`spin::spin_for`). None once every sender is gone.
 fn next_op(ops: &mpsc::Receiver<Op>, spin: std::time::Duration) -> Option<Op> {
-    if !spin.is_zero() {
-        let until = std::time::Instant::now() + spin;
-        loop {
-            match ops.try_recv() {
-                Ok(op) => return Some(op),
-                Err(mpsc::TryRecvError::Disconnected) => return None,
-                Err(mpsc::TryRecvError::Empty) if std::time::Instant::now() >= until => break,
-                Err(mpsc::TryRecvError::Empty) => std::hint::spin_loop(),
-            }
-        }
-    }
-    ops.recv().ok()
+    crate::spin::spin_for(spin, || ops.try_recv().ok()).or_else(|| ops.recv().ok())
 }
 
 /// `open`: the jobs admitted (or recovered) and not answered yet; only these take a reply, so
@@ -542,8 +531,15 @@ mod tests {
         assert!(store.flush_blocking(std::time::Duration::from_secs(10)));
     }
 
+    /// Job id n (little-endian in its first four bytes).
+    fn numbered(n: u32) -> JobId {
+        let mut id = [0u8; 16];
+        id[..4].copy_from_slice(&n.to_le_bytes());
+        JobId(id)
+    }
+
     #[test]
-    fn the_wal_is_emptied_while_the_writer_never_pauses() {
+    fn the_wal_restarts_while_the_writer_never_pauses() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
         let (store, _) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
@@ -558,12 +554,10 @@ mod tests {
                 result.result_json = format!(r#"{{"status":"ok","pad":"{}"}}"#, "r".repeat(8000));
                 let mut n: u32 = 0;
                 while !stop.load(std::sync::atomic::Ordering::SeqCst) {
-                    let mut id = [0u8; 16];
-                    id[..4].copy_from_slice(&n.to_le_bytes());
                     let mut job = new_job(0, "h");
-                    job.job_id = JobId(id);
+                    job.job_id = numbered(n);
                     store.admit_then(job, true, Box::new(|_| {}));
-                    assert_eq!(store.finish_blocking(JobId(id), result.clone()), Ok(true), "job {n}");
+                    assert_eq!(store.finish_blocking(numbered(n), result.clone()), Ok(true), "job {n}");
                     n += 1;
                     done.store(n, std::sync::atomic::Ordering::SeqCst);
                 }
@@ -598,9 +592,7 @@ mod tests {
         // Nothing committed was lost by it.
         let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
         for n in [0u32, jobs / 2, jobs - 1] {
-            let mut id = [0u8; 16];
-            id[..4].copy_from_slice(&n.to_le_bytes());
-            let j = rt.block_on(store.get(JobId(id))).unwrap().expect("committed job");
+            let j = rt.block_on(store.get(numbered(n))).unwrap().expect("committed job");
             assert_eq!(j.state, State::Succeeded);
         }
     }
