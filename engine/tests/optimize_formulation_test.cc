@@ -1,7 +1,10 @@
 // Strict and relaxed formulations: exact first derivatives against central differences.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "optimize/formulation.h"
+#include "optimize/residual.h"
 #include "optimize_fixtures.h"
 
 namespace modeshaper::optimize {
@@ -117,6 +120,42 @@ TEST(StrictFormulation, ReusedDerivativePointEqualsAFreshEvaluation) {
   }
   const internal::DesignNlp twin(s.problem, "/spec");  // same problem, another Nlp
   EXPECT_FALSE(twin.HasDerivativePoint(x));
+}
+
+// The fixed-size orders (2, 4, 6, 8) give the dynamic solver's eigenvalues bit for bit (the
+// strict evaluation's constraint values, so every pattern-search trial, must not change), and
+// one solver reused across orders keeps each order's values apart.
+TEST(EigenvalueSolver, EqualsTheDynamicSolverBitForBit) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal(0.0, 3.0);
+  internal::EigenvalueSolver solver;
+  for (int n : {1, 2, 3, 4, 5, 6, 8, 10}) {
+    for (int trial = 0; trial < 200; ++trial) {
+      // The pendulum's closed-loop shape (accelerations over [velocities; positions]) and, every
+      // other trial, a dense matrix.
+      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+      const int half = n / 2;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+          if (trial % 2 == 1 || i < half || n % 2 == 1) a(i, j) = normal(rng);
+      if (trial % 2 == 0 && n % 2 == 0) a.bottomLeftCorner(half, half).setIdentity();
+      const Eigen::EigenSolver<Eigen::MatrixXd> reference(a, false);
+      ASSERT_EQ(reference.info(), Eigen::Success);
+      ASSERT_TRUE(solver.Compute(a)) << n;
+      ASSERT_EQ(solver.values().size(), n);
+      for (int k = 0; k < n; ++k) {
+        EXPECT_EQ(solver.values()(k).real(), reference.eigenvalues()(k).real()) << "n " << n << " trial " << trial;
+        EXPECT_EQ(solver.values()(k).imag(), reference.eigenvalues()(k).imag()) << "n " << n << " trial " << trial;
+      }
+    }
+  }
+}
+
+TEST(EigenvalueSolver, ReportsANonFiniteMatrix) {
+  internal::EigenvalueSolver solver;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Identity(6, 6);
+  a(3, 2) = std::numeric_limits<double>::quiet_NaN();  // below the diagonal: the QR iteration sees it
+  EXPECT_FALSE(solver.Compute(a) && solver.values().allFinite());
 }
 
 TEST(StrictFormulation, HasOneConstraintPerUnspecifiedEigenvalue) {

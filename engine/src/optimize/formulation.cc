@@ -62,7 +62,8 @@ thread_local PointCache objective_point_cache;
 // Per-thread solvers and scratch of the strict evaluation, reused so that an evaluation does
 // not reallocate their storage (compute() overwrites every entry it reads: same results).
 struct StrictScratch {
-  Eigen::EigenSolver<Eigen::MatrixXd> es;
+  Eigen::EigenSolver<Eigen::MatrixXd> es;  // with eigenvectors (derivatives)
+  EigenvalueSolver values;                 // eigenvalues only
   Eigen::PartialPivLU<Eigen::MatrixXcd> lu;
   Eigen::MatrixXcd r, v, w;
   EigenSplit split;
@@ -366,12 +367,17 @@ bool DesignNlp::EvaluateStrict(const Eigen::MatrixXd& a, const Eigen::SparseMatr
   // Eigenvalues only unless derivatives are asked for: the assignment to the targets and the
   // constraints need no eigenvectors (the Schur vectors are not accumulated either).
   Eigen::EigenSolver<Eigen::MatrixXd>& es = sc.es;
-  es.compute(a, derivatives);
-  if (es.info() != Eigen::Success) return false;
+  if (derivatives) {
+    es.compute(a, true);
+    if (es.info() != Eigen::Success) return false;
+  } else if (!sc.values.Compute(a)) {
+    return false;
+  }
+  const Eigen::VectorXcd& lambda = derivatives ? es.eigenvalues() : sc.values.values();
   EigenSplit& split = sc.split;
-  SplitEigenvaluesInto(targets_.lambda, es.eigenvalues(), &split);
+  SplitEigenvaluesInto(targets_.lambda, lambda, &split);
   const int nlin = LinearCount();
-  for (int k = 0; k < unspecified_; ++k) out->c(nlin + k) = es.eigenvalues()(split.unspecified[static_cast<std::size_t>(k)]).real();
+  for (int k = 0; k < unspecified_; ++k) out->c(nlin + k) = lambda(split.unspecified[static_cast<std::size_t>(k)]).real();
   if (!derivatives) return true;
   out->grad.head(map_.reduced()) = ChainToReduced(jacobian, GradientInA(HalfSquareGradient(r, problem_.norm), targets_.x));
   // d lambda_i = w_i^H dA v_i with W = V^-1 (rows are the left eigenvectors, w_i^H v_i = 1).

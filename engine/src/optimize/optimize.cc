@@ -22,9 +22,14 @@ DesignFigures Figures(const OptimizeProblem& problem, const Eigen::VectorXd& par
     f.j_comp = f.j_norm = f.max_unspecified_real = std::numeric_limits<double>::infinity();
     return f;
   }
-  Eigen::EigenSolver<Eigen::MatrixXd> es(a, false);
-  const internal::EigenSplit split = internal::SplitEigenvalues(t.lambda, es.eigenvalues());
-  if (!split.unspecified.empty()) f.max_unspecified_real = es.eigenvalues()(split.unspecified.front()).real();
+  internal::EigenvalueSolver es;
+  if (!es.Compute(a)) {
+    f.max_unspecified_real = std::numeric_limits<double>::infinity();
+    f.phi_met = false;
+    return f;
+  }
+  const internal::EigenSplit split = internal::SplitEigenvalues(t.lambda, es.values());
+  if (!split.unspecified.empty()) f.max_unspecified_real = es.values()(split.unspecified.front()).real();
   f.phi_met = f.max_unspecified_real <= problem.phi + problem.phi_tolerance;
   return f;
 }

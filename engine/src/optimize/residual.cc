@@ -64,6 +64,31 @@ Eigen::MatrixXd GradientInA(const Eigen::MatrixXcd& g, const Eigen::MatrixXcd& x
   return (g.conjugate() * x.transpose()).real();
 }
 
+template <int N>
+bool EigenvalueSolver::ComputeFixed(const Eigen::MatrixXd& a, Fixed<N>* f) {
+  f->a = a;
+  f->es.compute(f->a, false);
+  if (f->es.info() != Eigen::Success) return false;
+  values_ = f->es.eigenvalues();
+  return true;
+}
+
+bool EigenvalueSolver::Compute(const Eigen::MatrixXd& a) {
+  if (a.rows() == a.cols()) {
+    switch (a.rows()) {
+      case 2: return ComputeFixed(a, &f2_);
+      case 4: return ComputeFixed(a, &f4_);
+      case 6: return ComputeFixed(a, &f6_);
+      case 8: return ComputeFixed(a, &f8_);
+      default: break;
+    }
+  }
+  dynamic_.compute(a, false);
+  if (dynamic_.info() != Eigen::Success) return false;
+  values_ = dynamic_.eigenvalues();
+  return true;
+}
+
 EigenSplit SplitEigenvalues(const Eigen::VectorXcd& targets, const Eigen::VectorXcd& eigenvalues) {
   EigenSplit s;
   SplitEigenvaluesInto(targets, eigenvalues, &s);
