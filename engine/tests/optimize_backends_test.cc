@@ -110,8 +110,10 @@ INSTANTIATE_TEST_SUITE_P(Backends, KnownOptimum,
 
 // All three actuators: the target is exactly reachable. Each backend from 6 seeded starts;
 // the polish (Gauss-Newton / Levenberg-Marquardt on the residual) takes a backend's answer to
-// round-off when the backend got near. Measured on 10 starts: Ipopt 10, COBYLA 9, pattern
-// search 2 (it mostly ends far from an exact design, J ~ 0.3-6, which no local polish fixes).
+// round-off when the backend got near. Measured on 10 starts: Ipopt 10, COBYLA 9; pattern
+// search with its default polls (conforming MADS, model search) 5 of these 6 and 19 of 20
+// starts, with MATLAB's GPS poll and no search 2 of 20 (it mostly ended far from an exact
+// design, J ~ 0.3-6, which no local polish fixes).
 class FullyActuated : public ::testing::TestWithParam<std::pair<BackendKind, int>> {};
 
 TEST_P(FullyActuated, MeetsThePendulumTargetExactlyFromSeededStarts) {
@@ -130,7 +132,7 @@ TEST_P(FullyActuated, MeetsThePendulumTargetExactlyFromSeededStarts) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, FullyActuated,
                          ::testing::Values(std::pair{BackendKind::kIpopt, 5}, std::pair{BackendKind::kCobyla, 4},
-                                           std::pair{BackendKind::kPatternSearch, 1}),
+                                           std::pair{BackendKind::kPatternSearch, 5}),
                          [](const auto& p) { return std::string(ToString(p.param.first)); });
 
 // Strict tight (phi active): the polish stops once a step lowers f by at most round-off; polishing

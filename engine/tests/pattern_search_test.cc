@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "optimize/backends.h"
 #include "optimize/study.h"
 #include "optimize/variable_projection.h"
 #include "optimize_fixtures.h"
@@ -82,6 +83,12 @@ TEST(VariableProjection, IsOfferedForTheRelaxedFrobeniusFormulationOnly) {
 TEST(PatternSearch, ProjectsTheRelaxedFreeEigenvectorsInsteadOfPollingThem) {
   OptimizeSpec s = Read(RelaxedAffineSpec());
   s.solver.polish_iterations = 0;  // the backend's own answer
+  // GPS without the model search, the configuration the counts below were measured with. With
+  // the default polls (conforming MADS, model search) 30 starts reach the optimum 13 times with
+  // the projection and 26 times without it (GPS: 13 and 12), in 4 844 against 13 324
+  // evaluations: see docs/kinds/optimize.md.
+  s.solver.pattern.poll = PatternSearchOptions::Poll::kGps2N;
+  s.solver.pattern.search = PatternSearchOptions::Search::kNone;
   auto backend = MakeBackend(BackendKind::kPatternSearch);
   SolverOptions off = s.solver;
   off.pattern.variable_projection = false;
@@ -218,6 +225,9 @@ TEST(PatternSearch, RejectingOnTheObjectiveFirstKeepsTheTrajectory) {
     for (const auto barrier : {PatternSearchOptions::Barrier::kProgressive, PatternSearchOptions::Barrier::kExtreme}) {
       SolverOptions o = s.solver;
       o.pattern.barrier = barrier;
+      // No model search: it evaluates every poll point in full (its constraint models need their
+      // c), so only its own points could be rejected on f.
+      o.pattern.search = PatternSearchOptions::Search::kNone;
       const CountingNlp with(nlp, true), without(nlp, false);
       SolverResult a, b;
       backend->Solve(with, x0, o, JobContext(), &a);
@@ -442,7 +452,7 @@ TEST(PatternSearch, ModelSearchNeverTakesAPointTheBarrierRejects) {
 
 TEST(PatternSearch, ReadsTheSearchOption) {
   EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")")).solver.pattern.search,
-            PatternSearchOptions::Search::kNone);
+            PatternSearchOptions::Search::kModel);  // the default
   EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "search": "model"})")).solver.pattern.search,
             PatternSearchOptions::Search::kModel);
   EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "search": "none"})")).solver.pattern.search,
@@ -455,6 +465,67 @@ TEST(PatternSearch, ReadsTheSearchOption) {
       EXPECT_EQ(e.error().path, "/spec/backend/search") << bad;
     }
   }
+}
+
+TEST(PatternSearch, ReadsThePollOption) {
+  using Poll = PatternSearchOptions::Poll;
+  EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")")).solver.pattern.poll, Poll::kMadsConforming);
+  for (const auto& [name, poll] : {std::pair{"gps_2n", Poll::kGps2N}, std::pair{"mads_orthogonal", Poll::kMadsOrthogonal},
+                                   std::pair{"mads_conforming", Poll::kMadsConforming}}) {
+    EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", std::string(R"({"name": "pattern_search", "poll": ")") + name + "\"}"))
+                  .solver.pattern.poll,
+              poll)
+        << name;
+  }
+  for (const char* bad : {R"("mads")", R"(2)", R"("GPS_2N")"}) {
+    try {
+      Read(PendulumSpec("[1,2]", "tight", "strict", std::string(R"({"name": "pattern_search", "poll": )") + bad + "}"));
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const JobError& e) {
+      EXPECT_EQ(e.error().path, "/spec/backend/poll") << bad;
+    }
+  }
+}
+
+// [B, -B] with B orthonormal for every poll; GPS's B is the identity; the conforming MADS basis
+// keeps e_i for the variables near a bound and has no such column otherwise, and the same
+// generator state with no variable near a bound gives OrthoMADS' basis.
+TEST(PatternSearch, PollDirectionsSpanPositivelyAndConformToNearbyBounds) {
+  using Poll = PatternSearchOptions::Poll;
+  const int n = 7;
+  auto expect_positive_basis = [&](const Eigen::MatrixXd& d) {
+    ASSERT_EQ(d.rows(), n);
+    ASSERT_EQ(d.cols(), 2 * n);
+    const Eigen::MatrixXd b = d.leftCols(n);
+    EXPECT_LT((b.transpose() * b - Eigen::MatrixXd::Identity(n, n)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_EQ(d.rightCols(n), -b);
+  };
+  std::mt19937_64 rng(5);
+  const Eigen::MatrixXd gps = internal::PollDirections(n, Poll::kGps2N, &rng);
+  expect_positive_basis(gps);
+  EXPECT_EQ(gps.leftCols(n), Eigen::MatrixXd::Identity(n, n));
+
+  const std::vector<char> near = {1, 0, 0, 1, 0, 0, 0};
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    std::mt19937_64 a(seed), b(seed), c(seed);
+    const Eigen::MatrixXd conforming = internal::PollDirections(n, Poll::kMadsConforming, &a, &near);
+    expect_positive_basis(conforming);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::VectorXd col = conforming.col(i);
+      if (near[static_cast<std::size_t>(i)]) {
+        EXPECT_EQ(col, Eigen::VectorXd::Unit(n, i)) << "seed " << seed << " column " << i;
+      } else {
+        EXPECT_EQ(col(0), 0.0);  // orthogonal to the kept coordinates
+        EXPECT_EQ(col(3), 0.0);
+        EXPECT_LT(col.cwiseAbs().maxCoeff(), 1.0 - 1e-9) << "a free column is not a coordinate direction";
+      }
+    }
+    const std::vector<char> none(static_cast<std::size_t>(n), 0);
+    EXPECT_EQ(internal::PollDirections(n, Poll::kMadsConforming, &b, &none), internal::PollDirections(n, Poll::kMadsOrthogonal, &c));
+  }
+  // Every variable near a bound: the coordinate basis.
+  const std::vector<char> all(static_cast<std::size_t>(n), 1);
+  EXPECT_EQ(internal::PollDirections(n, Poll::kMadsConforming, &rng, &all).leftCols(n), Eigen::MatrixXd::Identity(n, n));
 }
 
 }  // namespace

@@ -214,10 +214,11 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
       b->OnlyKeys({"name", "poll", "barrier", "initial_mesh", "expansion", "contraction", "mesh_tolerance",
                    "max_evaluations", "max_iterations", "opportunistic", "stall_iterations", "stall_tolerance",
                    "variable_projection", "search"});
-      const std::string poll = b->String("poll", "gps_2n");
+      const std::string poll = b->String("poll", "mads_conforming");
       if (poll == "gps_2n") o.pattern.poll = PatternSearchOptions::Poll::kGps2N;
       else if (poll == "mads_orthogonal") o.pattern.poll = PatternSearchOptions::Poll::kMadsOrthogonal;
-      else b->At("poll").Fail("unknown poll '" + poll + "' (known: gps_2n, mads_orthogonal)");
+      else if (poll == "mads_conforming") o.pattern.poll = PatternSearchOptions::Poll::kMadsConforming;
+      else b->At("poll").Fail("unknown poll '" + poll + "' (known: gps_2n, mads_orthogonal, mads_conforming)");
       const std::string barrier = b->String("barrier", "progressive");
       if (barrier == "progressive") o.pattern.barrier = PatternSearchOptions::Barrier::kProgressive;
       else if (barrier == "extreme") o.pattern.barrier = PatternSearchOptions::Barrier::kExtreme;

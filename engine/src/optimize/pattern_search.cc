@@ -10,8 +10,12 @@
 // points can be taken (a feasible incumbent, out of phase one, no infeasible point acceptable
 // under the barrier) a point is evaluated in f first and rejected without c when f does not
 // beat the feasible incumbent's: the same decisions as a full evaluation, with less work.
-// Opt-in model search (PatternSearchOptions::search = kModel; NOMAD's quadratic-model search,
-// MATLAB's SearchFcn): after a poll that failed with all 2n points around one centre evaluated,
+// Polls (PatternSearchOptions::poll): GPS's +-e_i, OrthoMADS-style +- a random orthonormal
+// basis redrawn every iteration, or (the default) that basis with the variables near a bound
+// kept on their coordinate directions (the poll set conforms to the nearby bounds, so a poll
+// point is not bent onto the box along most of its directions).
+// Model search (PatternSearchOptions::search = kModel, the default; NOMAD's quadratic-model
+// search, MATLAB's SearchFcn): after a poll that failed with all 2n points around one centre evaluated,
 // a quadratic model of f (gradient and curvatures from the poll points, Hessian BFGS-updated
 // between such polls) is minimised under the constraints' linear models from the same points,
 // within 4 meshes, and that point evaluated (with one second-order correction when it is
@@ -40,20 +44,26 @@ struct Candidate {
   Eigen::VectorXd c;  // constraint values (kept for the model search only)
 };
 
-// 2n positive spanning set: +-e_i, or +-columns of a random Householder reflection (an
-// orthonormal basis, OrthoMADS-style).
-Eigen::MatrixXd PollDirections(int n, PatternSearchOptions::Poll poll, std::mt19937_64* rng) {
+}  // namespace
+
+Eigen::MatrixXd PollDirections(int n, PatternSearchOptions::Poll poll, std::mt19937_64* rng,
+                               const std::vector<char>* near_bound) {
   Eigen::MatrixXd basis = Eigen::MatrixXd::Identity(n, n);
-  if (poll == PatternSearchOptions::Poll::kMadsOrthogonal) {
+  if (poll == PatternSearchOptions::Poll::kMadsOrthogonal || poll == PatternSearchOptions::Poll::kMadsConforming) {
     std::normal_distribution<double> normal;
     Eigen::VectorXd v(n);
     for (int i = 0; i < n; ++i) v(i) = normal(*rng);
-    basis -= 2.0 * v * v.transpose() / v.squaredNorm();
+    if (near_bound != nullptr)
+      for (int i = 0; i < n; ++i)
+        if ((*near_bound)[static_cast<std::size_t>(i)]) v(i) = 0;
+    if (v.squaredNorm() > 0) basis -= 2.0 * v * v.transpose() / v.squaredNorm();
   }
   Eigen::MatrixXd d(n, 2 * n);
   d << basis, -basis;
   return d;
 }
+
+namespace {
 
 // Quadratic model of one function (f or the violation h) around a poll centre, in the polled
 // variables scaled by Nlp::scale (the poll's coordinates): the gradient and the curvature along
@@ -370,6 +380,7 @@ class PatternSearch : public Backend {
     int iter = 0;
     int last_success = -1;
     SolveStatus status = SolveStatus::kNotSet;
+    std::vector<char> near_bound(static_cast<std::size_t>(n), 0);
     Eigen::MatrixXd dirs = PollDirections(n, o.poll, &rng);
     QuadraticModel f_model, h_model;
     Eigen::MatrixXd c_jac;  // the constraints' model Jacobian from the last fit
@@ -421,7 +432,6 @@ class PatternSearch : public Backend {
       if (s.Exhausted()) { status = SolveStatus::kIterationLimit; result->raw_status = "max_evaluations"; break; }
       if (iter >= max_iter) { status = SolveStatus::kIterationLimit; result->raw_status = "max_iterations"; break; }
       ++iter;
-      if (o.poll == PatternSearchOptions::Poll::kMadsOrthogonal) dirs = PollDirections(n, o.poll, &rng);
       // Poll centre: phase one polls the least violation; the progressive barrier polls the
       // infeasible incumbent when it is better in f than the feasible one (its primary centre).
       bool from_feasible = feasible.ok;
@@ -429,6 +439,17 @@ class PatternSearch : public Backend {
       else if (progressive && feasible.ok && infeasible.ok) from_feasible = feasible.f <= infeasible.f;
       const Candidate& center = from_feasible ? feasible : infeasible;
       if (!center.ok) { status = SolveStatus::kDiverged; result->raw_status = "start_not_evaluable"; break; }
+      if (o.poll == PatternSearchOptions::Poll::kMadsOrthogonal) {
+        dirs = PollDirections(n, o.poll, &rng);
+      } else if (o.poll == PatternSearchOptions::Poll::kMadsConforming) {
+        for (int k = 0; k < n; ++k) {
+          const int i = polled[static_cast<std::size_t>(k)];
+          const double step = mesh * nlp.scale()(i);
+          near_bound[static_cast<std::size_t>(k)] =
+              center.x(i) - nlp.lower()(i) <= step || nlp.upper()(i) - center.x(i) <= step;
+        }
+        dirs = PollDirections(n, o.poll, &rng, &near_bound);
+      }
       // Takes c as an incumbent when it is better (2) or, progressive barrier, only lowers the
       // infeasible incumbent's violation (1); 0: rejected.
       auto accept = [&](const Candidate& c) -> int {

@@ -59,9 +59,14 @@ struct IpoptOptions {
 // MaxFunctionEvaluations 2000*n, MaxIterations 100*n, UseCompletePoll false,
 // PollMethod GPSPositiveBasis2N. Ours differ where noted.
 struct PatternSearchOptions {
-  enum class Poll { kGps2N, kMadsOrthogonal };
+  // kGps2N: +-e_i (MATLAB's GPSPositiveBasis2N). kMadsOrthogonal: +- the columns of a seeded
+  // random Householder basis, redrawn every iteration (OrthoMADS-style). kMadsConforming (ours,
+  // the default): the same, except that polled variables within one mesh step of a bound keep
+  // +-e_i (the poll set conforms to the nearby bounds, Lewis & Torczon's rule for bound
+  // constraints) and the random basis spans the other variables.
+  enum class Poll { kGps2N, kMadsOrthogonal, kMadsConforming };
   enum class Barrier { kExtreme, kProgressive };
-  Poll poll = Poll::kGps2N;
+  Poll poll = Poll::kMadsConforming;
   Barrier barrier = Barrier::kProgressive;
   double initial_mesh = 0.25;   // MATLAB 1: our variables are scaled to [0, 1], so 1 would
                                 // jump from bound to bound
@@ -92,9 +97,10 @@ struct PatternSearchOptions {
   // model of h). From a feasible centre the last model is also tried before each poll, which is
   // skipped when its point is taken. Points are taken or rejected by the poll's barrier rules;
   // a taken one keeps the mesh. Poll points are then evaluated in full (their c feed the
-  // constraint models). kNone: MATLAB's default, no search (bit-identical to before).
+  // constraint models). kModel is the default (with kMadsConforming: docs/kinds/optimize.md);
+  // kNone: MATLAB's default, no search.
   enum class Search { kNone, kModel };
-  Search search = Search::kNone;
+  Search search = Search::kModel;
   std::uint64_t seed = 1;       // MADS directions
 };
 
