@@ -39,7 +39,9 @@ def optimize_spec(preset, lag=False, backend=None):
         "phi": -0.2,
         "formulation": "strict",
         "norm": "frobenius",
-        "backend": backend or {"name": "pattern_search", "poll": "gps_2n", "barrier": "progressive"},
+        # MATLAB's poll without a search step: the pattern-search defaults the recorded results
+        # (jobs/*.result.json) ran with, before conforming MADS and the model search (13 Dec 2026).
+        "backend": backend or {"name": "pattern_search", "poll": "gps_2n", "search": "none", "barrier": "progressive"},
         "bounds": {"preset": preset},
     }
 
