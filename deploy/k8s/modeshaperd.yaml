@@ -111,6 +111,9 @@ data:
     log_format = "json"
     log = "info"
     shutdown_grace_s = 10
+    # Finished jobs the store keeps (about 2 KB each): 400 000 fit the 1Gi volume claimed
+    # below; raise both together.
+    store_retention_jobs = 400000
 ---
 apiVersion: v1
 kind: Service

@@ -74,6 +74,13 @@ pub struct Flags {
     /// longest a finished job stays on the bus, seconds (the count may release it sooner)
     #[arg(long, env = "MODESHAPERD_BUS_RETENTION_S")]
     pub bus_retention_s: Option<f64>,
+    /// finished jobs the job store keeps: one is deleted once more than this many jobs were
+    /// admitted after it (0: no count limit); a deleted job's id runs again when resubmitted
+    #[arg(long, env = "MODESHAPERD_STORE_RETENTION_JOBS")]
+    pub store_retention_jobs: Option<u64>,
+    /// longest the job store keeps a finished job, seconds (0: no age limit)
+    #[arg(long, env = "MODESHAPERD_STORE_RETENTION_S")]
+    pub store_retention_s: Option<f64>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -98,6 +105,8 @@ pub struct File {
     pub idle_spin_us: Option<u64>,
     pub bus_retention_jobs: Option<u64>,
     pub bus_retention_s: Option<f64>,
+    pub store_retention_jobs: Option<u64>,
+    pub store_retention_s: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,6 +137,9 @@ pub struct Config {
     pub idle_spin: std::time::Duration,
     pub bus_retention_jobs: u64,
     pub bus_retention_s: f64,
+    /// Which finished jobs the store keeps (0 = no limit): `store::StoreRetention`.
+    pub store_retention_jobs: u64,
+    pub store_retention_s: f64,
 }
 
 pub const DEFAULT_QUEUE_CAPACITY: u32 = 4096;
@@ -147,6 +159,9 @@ pub const DEFAULT_STATUS_DELAY_MS: f64 = 5.0;
 pub const DEFAULT_BUS_RETENTION_JOBS: u64 = 10_000;
 pub const MAX_BUS_RETENTION_JOBS: u64 = 150_000;
 pub const DEFAULT_BUS_RETENTION_S: f64 = 3600.0;
+/// ≈ 10 GB of store at ≈ 2 KB per small job (docs/service.md, Store); months of design jobs,
+/// about 17 minutes at the 5 000 small jobs/s the server sustains.
+pub const DEFAULT_STORE_RETENTION_JOBS: u64 = 5_000_000;
 
 fn default_server_id() -> String {
     let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
@@ -254,6 +269,26 @@ impl Config {
         if !(bus_retention_s >= 1.0 && bus_retention_s.is_finite()) {
             return Err(bad("bus_retention_s", bus_retention_s, "must be >= 1"));
         }
+        let republish_limit = f.republish_limit.or(file.republish_limit).unwrap_or(DEFAULT_REPUBLISH_LIMIT);
+        // The store must keep what the bus still serves and what a restart republishes: a job
+        // gone from the store but still on the bus would run again when resubmitted.
+        let store_retention_jobs = f.store_retention_jobs.or(file.store_retention_jobs).unwrap_or(DEFAULT_STORE_RETENTION_JOBS);
+        let at_least = bus_retention_jobs.max(republish_limit);
+        if store_retention_jobs != 0 && store_retention_jobs < at_least {
+            return Err(bad(
+                "store_retention_jobs",
+                store_retention_jobs,
+                &format!("must be 0 (no count limit) or at least bus_retention_jobs and republish_limit ({at_least})"),
+            ));
+        }
+        let store_retention_s = f.store_retention_s.or(file.store_retention_s).unwrap_or(0.0);
+        if !(store_retention_s == 0.0 || (store_retention_s >= bus_retention_s && store_retention_s.is_finite())) {
+            return Err(bad(
+                "store_retention_s",
+                store_retention_s,
+                &format!("must be 0 (no age limit) or at least bus_retention_s ({bus_retention_s})"),
+            ));
+        }
         Ok(Config {
             server_id,
             domain,
@@ -268,12 +303,14 @@ impl Config {
             log_format,
             log: f.log.or(file.log).unwrap_or_else(|| "info".into()),
             shutdown_grace_s,
-            republish_limit: f.republish_limit.or(file.republish_limit).unwrap_or(DEFAULT_REPUBLISH_LIMIT),
+            republish_limit,
             store_full_sync,
             status_delay_s: status_delay_ms / 1e3,
             idle_spin: std::time::Duration::from_micros(idle_spin_us),
             bus_retention_jobs,
             bus_retention_s,
+            store_retention_jobs,
+            store_retention_s,
         })
     }
 }
@@ -310,11 +347,30 @@ mod tests {
             (Flags { bus_retention_jobs: Some(0), ..Flags::default() }, "bus_retention_jobs = 0"),
             (Flags { bus_retention_jobs: Some(200_000), ..Flags::default() }, "bus_retention_jobs = 200000"),
             (Flags { bus_retention_s: Some(0.5), ..Flags::default() }, "bus_retention_s = 0.5"),
+            (Flags { store_retention_jobs: Some(5000), ..Flags::default() }, "store_retention_jobs = 5000"),
+            (
+                Flags { store_retention_jobs: Some(20_000), republish_limit: Some(30_000), ..Flags::default() },
+                "store_retention_jobs = 20000",
+            ),
+            (Flags { store_retention_s: Some(60.0), ..Flags::default() }, "store_retention_s = 60"),
+            (Flags { store_retention_s: Some(-1.0), ..Flags::default() }, "store_retention_s = -1"),
+            (Flags { store_retention_s: Some(f64::INFINITY), ..Flags::default() }, "store_retention_s = inf"),
         ];
         for (flags, want) in cases {
             let err = Config::resolve(flags, File::default()).unwrap_err();
             assert!(err.contains(want), "{err} should contain {want}");
         }
+    }
+
+    #[test]
+    fn store_retention_defaults_and_off() {
+        let c = Config::resolve(Flags::default(), File::default()).unwrap();
+        assert_eq!((c.store_retention_jobs, c.store_retention_s), (DEFAULT_STORE_RETENTION_JOBS, 0.0));
+        let file: File = toml::from_str("store_retention_jobs = 0\nstore_retention_s = 86400").unwrap();
+        let c = Config::resolve(Flags::default(), file).unwrap();
+        assert_eq!((c.store_retention_jobs, c.store_retention_s), (0, 86400.0));
+        let c = Config::resolve(Flags { store_retention_jobs: Some(10_000), ..Flags::default() }, File::default()).unwrap();
+        assert_eq!(c.store_retention_jobs, 10_000); // = bus_retention_jobs and republish_limit: allowed
     }
 
     #[test]

@@ -2,7 +2,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use crate::bus::State;
 
@@ -18,6 +18,8 @@ pub struct Metrics {
     pub running: AtomicU64,
     pub received: AtomicU64,
     pub store_hits: AtomicU64,
+    /// Finished jobs the job store deleted under its retention (the store thread counts them).
+    pub store_pruned: Arc<AtomicU64>,
     /// Answers held on the bus (current and retired writer generations).
     pub bus_retained: AtomicU64,
     /// Answers whose writer generation was deleted (the retention window moved past them).
@@ -34,6 +36,11 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// Metrics whose `store_pruned` is the job store's counter.
+    pub fn with_store_pruned(store_pruned: Arc<AtomicU64>) -> Metrics {
+        Metrics { store_pruned, ..Metrics::default() }
+    }
+
     pub fn finished(&self, state: State) {
         if let Some(i) = FINAL_STATES.iter().position(|s| *s == state) {
             self.finished[i].fetch_add(1, Relaxed);
@@ -82,6 +89,8 @@ impl Metrics {
         }
         let _ = writeln!(out, "# HELP modeshaperd_store_hits_total Requests answered from the job store without recomputing.");
         let _ = writeln!(out, "# TYPE modeshaperd_store_hits_total counter\nmodeshaperd_store_hits_total {}", self.store_hits.load(Relaxed));
+        let _ = writeln!(out, "# HELP modeshaperd_store_pruned_total Finished jobs deleted from the job store by its retention.");
+        let _ = writeln!(out, "# TYPE modeshaperd_store_pruned_total counter\nmodeshaperd_store_pruned_total {}", self.store_pruned.load(Relaxed));
         gauge(
             &mut out,
             "modeshaperd_bus_retained_jobs",

@@ -22,7 +22,7 @@ use crate::config::Config;
 use crate::job::{self, JobId};
 use crate::metrics::Metrics;
 use crate::retention::{self, Retention};
-use crate::store::{Admission, NewJob, Recovery, Store, StoredJob};
+use crate::store::{Admission, NewJob, Recovery, Store, StoreRetention, StoredJob};
 
 /// Why a job's cancel token was raised.
 const STOP_NONE: u8 = 0;
@@ -690,7 +690,10 @@ pub fn hard_exit(code: i32) -> ! {
 
 /// Runs the server until SIGTERM or SIGINT.
 pub async fn run(cfg: Config) -> Result<(), String> {
-    let (store, recovery) = Store::open(&cfg.store, cfg.republish_limit as usize, cfg.store_full_sync, cfg.idle_spin)?;
+    let store_pruned = Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let store_retention = StoreRetention { jobs: cfg.store_retention_jobs, seconds: cfg.store_retention_s };
+    let (store, recovery) =
+        Store::open(&cfg.store, cfg.republish_limit as usize, cfg.store_full_sync, cfg.idle_spin, store_retention, store_pruned.clone())?;
     let (inbound_tx, mut inbound) = mpsc::unbounded_channel();
     let bus = Bus::open(cfg.domain, &cfg.server_id, cfg.dds_profiles.as_ref().and_then(|p| p.to_str()), inbound_tx)
         .map_err(|e| format!("dds: {e}"))?;
@@ -706,7 +709,7 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         cfg,
         bus,
         store,
-        metrics: Metrics::default(),
+        metrics: Metrics::with_store_pruned(store_pruned),
         active: Mutex::new(HashMap::new()),
         work: WorkQueue::default(),
         publish: PublishQueue::default(),

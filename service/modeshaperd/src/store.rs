@@ -11,7 +11,8 @@
 //! own with a second connection, so that they never stall the commits replies wait for.
 use std::collections::HashSet;
 use std::path::Path;
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::{mpsc, Arc};
 use std::thread;
 
 use rusqlite::{params, Connection, OptionalExtension};
@@ -72,6 +73,51 @@ fn migrate(conn: &Connection) -> rusqlite::Result<Option<usize>> {
 
 /// Most operations a batch applies in one transaction.
 const MAX_BATCH: usize = 512;
+
+/// Which finished jobs the store keeps (`store_retention_jobs`, `store_retention_s`): a finished
+/// job is deleted once more than `jobs` jobs were admitted after it, or once it finished more
+/// than `seconds` ago; 0 turns a limit off (both 0: every job is kept). Open (queued or running)
+/// jobs are never deleted. A deleted job's id is new again: resubmitted, it runs again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StoreRetention {
+    pub jobs: u64,
+    pub seconds: f64,
+}
+
+impl StoreRetention {
+    pub const KEEP_ALL: StoreRetention = StoreRetention { jobs: 0, seconds: 0.0 };
+    fn active(&self) -> bool {
+        self.jobs > 0 || self.seconds > 0.0
+    }
+}
+
+/// Shortest time between two prunes; a prune looks at most this many of the oldest rows plus
+/// twice the admissions since the last one (so it keeps up with any admission rate while one
+/// prune stays a short transaction: the writer thread runs it between two batches).
+const PRUNE_INTERVAL: std::time::Duration = std::time::Duration::from_millis(100);
+const PRUNE_MIN_SCAN: i64 = 256;
+const PRUNE_MAX_SCAN: i64 = 16_384;
+
+/// One prune: among the `scan` oldest rows (rowid order = admission order), deletes the
+/// finished ones that `retention` no longer keeps at time `now_s`. Returns the rows deleted.
+fn prune(conn: &Connection, retention: StoreRetention, now_s: f64, scan: i64) -> rusqlite::Result<usize> {
+    if !retention.active() {
+        return Ok(0);
+    }
+    let newest: i64 = conn.query_row("SELECT COALESCE(MAX(rowid), 0) FROM jobs", [], |r| r.get(0))?;
+    // rowid <= keep_below: more than `jobs` rows were appended after it (-1: no count limit).
+    let keep_below = if retention.jobs > 0 { newest - retention.jobs as i64 } else { -1 };
+    let finished_before = if retention.seconds > 0.0 { now_s - retention.seconds } else { f64::NEG_INFINITY };
+    let tx = rusqlite::Transaction::new_unchecked(conn, rusqlite::TransactionBehavior::Immediate)?;
+    let n = tx
+        .prepare_cached(
+            "DELETE FROM jobs WHERE rowid IN (SELECT rowid FROM (SELECT rowid, state, finished_at FROM jobs ORDER BY rowid LIMIT ?1) \
+             WHERE state NOT IN ('queued', 'running') AND (rowid <= ?2 OR finished_at < ?3))",
+        )?
+        .execute(params![scan, keep_below, finished_before])?;
+    tx.commit()?;
+    Ok(n)
+}
 
 /// A job as the store keeps it.
 #[derive(Clone, Debug)]
@@ -228,8 +274,39 @@ fn next_op(ops: &mpsc::Receiver<Op>, spin: std::time::Duration) -> Option<Op> {
 /// `open`: the jobs admitted (or recovered) and not answered yet; only these take a reply, so
 /// a job that ran before its admission was decided (see server.rs) can never overwrite the
 /// stored answer of an earlier job with the same id.
-fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin: std::time::Duration) {
-    while let Some(first) = next_op(&ops, spin) {
+fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin: std::time::Duration, retention: StoreRetention,
+       pruned: Arc<AtomicU64>) {
+    let mut last_prune = std::time::Instant::now() - PRUNE_INTERVAL;
+    let mut admitted_since_prune: i64 = 0;
+    loop {
+        // Prune between batches, after the last batch's answers left (never in a reply's path).
+        if retention.active() && last_prune.elapsed() >= PRUNE_INTERVAL {
+            let scan = (PRUNE_MIN_SCAN + 2 * admitted_since_prune).min(PRUNE_MAX_SCAN);
+            match prune(&conn, retention, now(), scan) {
+                Ok(n) => {
+                    pruned.fetch_add(n as u64, Relaxed);
+                }
+                Err(e) => tracing::warn!(error = %e, "job store prune"),
+            }
+            last_prune = std::time::Instant::now();
+            admitted_since_prune = 0;
+        }
+        let first = if retention.active() {
+            // Wake for the next prune even when no operation comes.
+            match crate::spin::spin_for(spin, || ops.try_recv().ok()) {
+                Some(op) => op,
+                None => match ops.recv_timeout(PRUNE_INTERVAL) {
+                    Ok(op) => op,
+                    Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                    Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                },
+            }
+        } else {
+            match next_op(&ops, spin) {
+                Some(op) => op,
+                None => break,
+            }
+        };
         let mut batch = vec![first];
         while batch.len() < MAX_BATCH {
             match ops.try_recv() {
@@ -252,6 +329,7 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin
                         let a = admit(&tx, &job, insert).map_err(|e| e.to_string());
                         if matches!(a, Ok(Admission::Inserted)) {
                             open.insert(job.job_id);
+                            admitted_since_prune += 1;
                         }
                         answers.push(Box::new(move |c: Result<(), String>| done(c.and(a))));
                     }
@@ -327,7 +405,16 @@ impl Store {
     /// Opens (creating if needed) the store and reads what a restarted server must pick up.
     /// `full_sync`: SQLite synchronous=FULL (an fsync per commit) instead of NORMAL.
     /// `idle_spin`: how long the store thread checks an empty queue again before it sleeps.
-    pub fn open(path: &Path, republish_limit: usize, full_sync: bool, idle_spin: std::time::Duration) -> Result<(Store, Recovery), String> {
+    /// `retention`: which finished jobs are kept (`StoreRetention`); `pruned` counts the jobs
+    /// deleted by it.
+    pub fn open(
+        path: &Path,
+        republish_limit: usize,
+        full_sync: bool,
+        idle_spin: std::time::Duration,
+        retention: StoreRetention,
+        pruned: Arc<AtomicU64>,
+    ) -> Result<(Store, Recovery), String> {
         let err = |e: rusqlite::Error| format!("job store {}: {e}", path.display());
         let conn = Connection::open(path).map_err(err)?;
         conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
@@ -354,7 +441,7 @@ impl Store {
             .map_err(err)?;
         let (tx, rx) = mpsc::channel();
         let open: HashSet<JobId> = unfinished.iter().map(|j| j.job_id).collect();
-        thread::Builder::new().name("job-store".into()).spawn(move || run(conn, rx, open, idle_spin)).map_err(|e| e.to_string())?;
+        thread::Builder::new().name("job-store".into()).spawn(move || run(conn, rx, open, idle_spin, retention, pruned)).map_err(|e| e.to_string())?;
         thread::Builder::new()
             .name("job-store-ckpt".into())
             .spawn(move || checkpoint_loop(checkpointer))
@@ -429,6 +516,11 @@ impl Store {
 mod tests {
     use super::*;
 
+    /// A store that keeps every job (the retention tests pass theirs to `Store::open`).
+    fn open_test(path: &Path, republish_limit: usize, full_sync: bool, idle_spin: std::time::Duration) -> Result<(Store, Recovery), String> {
+        Store::open(path, republish_limit, full_sync, idle_spin, StoreRetention::KEEP_ALL, Arc::default())
+    }
+
     fn new_job(id: u8, hash: &str) -> NewJob {
         NewJob {
             job_id: JobId([id; 16]),
@@ -454,7 +546,7 @@ mod tests {
     #[tokio::test]
     async fn admission_inserts_once_then_reports_the_existing_job() {
         let dir = tempfile::tempdir().unwrap();
-        let (store, rec) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
+        let (store, rec) = open_test(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
         assert!(rec.unfinished.is_empty() && rec.finished.is_empty());
         assert!(matches!(store.admit(new_job(1, "h1"), true).await.unwrap(), Admission::Inserted));
         match store.admit(new_job(1, "h2"), true).await.unwrap() {
@@ -470,7 +562,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
         {
-            let (store, _) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
+            let (store, _) = open_test(&path, 10, false, std::time::Duration::ZERO).unwrap();
             store.admit(new_job(1, "h1"), true).await.unwrap();
             store.admit(new_job(2, "h2"), true).await.unwrap();
             store.admit(new_job(3, "h3"), true).await.unwrap();
@@ -478,7 +570,7 @@ mod tests {
             let s = store.clone();
             tokio::task::spawn_blocking(move || s.finish_blocking(JobId([1; 16]), reply())).await.unwrap().unwrap();
         }
-        let (store, rec) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
+        let (store, rec) = open_test(&path, 10, false, std::time::Duration::ZERO).unwrap();
         let ids: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
         assert_eq!(ids, vec![2, 3]);
         assert_eq!(rec.finished.len(), 1);
@@ -490,7 +582,7 @@ mod tests {
     #[tokio::test]
     async fn a_reply_is_recorded_only_for_an_admitted_unanswered_job() {
         let dir = tempfile::tempdir().unwrap();
-        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
+        let (store, _) = open_test(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
         // Never admitted: nothing is written.
         let s = store.clone();
         let never = tokio::task::spawn_blocking(move || s.finish_blocking(JobId([9; 16]), reply())).await.unwrap();
@@ -517,7 +609,7 @@ mod tests {
         // The server queues a job before its admission committed; the store applies the
         // admission first (FIFO), even when both land in one group commit.
         let dir = tempfile::tempdir().unwrap();
-        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::from_micros(50)).unwrap();
+        let (store, _) = open_test(&dir.path().join("s.db"), 10, false, std::time::Duration::from_micros(50)).unwrap();
         let (tx, rx) = std::sync::mpsc::channel();
         for i in 0..200u8 {
             let tx = tx.clone();
@@ -538,11 +630,82 @@ mod tests {
         JobId(id)
     }
 
+    /// The prune itself, on a connection of its own: by count (finished rows with more than
+    /// `jobs` admissions after them), by age (finished_at before now - seconds), never an open
+    /// row, at most the `scan` oldest rows per call.
+    #[test]
+    fn prune_deletes_only_finished_jobs_the_retention_no_longer_keeps() {
+        let dir = tempfile::tempdir().unwrap();
+        let conn = Connection::open(dir.path().join("s.db")).unwrap();
+        conn.execute_batch(SCHEMA).unwrap();
+        for n in 0..100u32 {
+            let job = NewJob { job_id: numbered(n), spec_hash: "h".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+            assert!(matches!(admit(&conn, &job, true).unwrap(), Admission::Inserted));
+            if n % 10 != 3 {
+                record(&conn, &numbered(n), &reply()).unwrap(); // 3, 13, ..., 93 stay queued
+            }
+        }
+        // finished_at of job n: 1000 + n (seconds).
+        conn.execute("UPDATE jobs SET finished_at = 1000.0 + (rowid - 1) WHERE finished_at IS NOT NULL", []).unwrap();
+        let ids = |conn: &Connection| -> Vec<u32> {
+            let mut st = conn.prepare("SELECT job_id FROM jobs ORDER BY rowid").unwrap();
+            st.query_map([], |r| r.get::<_, Vec<u8>>(0)).unwrap().map(|b| u32::from_le_bytes(b.unwrap()[..4].try_into().unwrap())).collect()
+        };
+        assert_eq!(prune(&conn, StoreRetention::KEEP_ALL, 5000.0, 1000).unwrap(), 0);
+        // Keep the newest 50 admissions' worth: rows 1..=50 (jobs 0..=49) may go, but only the
+        // 20 oldest rows are looked at: jobs 0..=19 less the queued 3 and 13.
+        let by_count = StoreRetention { jobs: 50, seconds: 0.0 };
+        assert_eq!(prune(&conn, by_count, 5000.0, 20).unwrap(), 18);
+        assert_eq!(prune(&conn, by_count, 5000.0, 1000).unwrap(), 27); // 20..=49 less 23, 33, 43
+        let left = ids(&conn);
+        assert_eq!(left.len(), 100 - 45);
+        assert!(left.iter().all(|n| *n >= 50 || n % 10 == 3), "{left:?}");
+        assert_eq!(prune(&conn, by_count, 5000.0, 1000).unwrap(), 0); // nothing more to do
+        // By age: finished before 1080 - 10 = 1070 (jobs 50..=69 less 53, 63).
+        let by_age = StoreRetention { jobs: 0, seconds: 10.0 };
+        assert_eq!(prune(&conn, by_age, 1080.0, 1000).unwrap(), 18);
+        let left = ids(&conn);
+        assert!(left.iter().all(|n| *n >= 70 || n % 10 == 3), "{left:?}");
+        assert_eq!(left.iter().filter(|n| *n % 10 == 3).count(), 10); // every open job is still there
+    }
+
+    /// Through the store thread: with a retention of 20 jobs, 200 finished jobs leave about the
+    /// newest 20 (the pruned counter says how many went), an open job stays, and a pruned id is
+    /// new again (admitted and run, not answered from the store).
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn the_store_thread_prunes_by_its_retention() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.db");
+        let pruned = Arc::new(AtomicU64::new(0));
+        let retention = StoreRetention { jobs: 20, seconds: 0.0 };
+        let (store, _) = Store::open(&path, 10, false, std::time::Duration::ZERO, retention, pruned.clone()).unwrap();
+        let open_job = NewJob { job_id: numbered(1_000_000), spec_hash: "h".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+        assert!(matches!(store.admit(open_job, true).await.unwrap(), Admission::Inserted));
+        for n in 0..200u32 {
+            let job = NewJob { job_id: numbered(n), spec_hash: "h".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+            assert!(matches!(store.admit(job, true).await.unwrap(), Admission::Inserted));
+            let s = store.clone();
+            tokio::task::spawn_blocking(move || s.finish_blocking(numbered(n), reply())).await.unwrap().unwrap();
+        }
+        // A prune runs at most every PRUNE_INTERVAL, also when no operation comes.
+        let end = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while pruned.load(Relaxed) < 180 && std::time::Instant::now() < end {
+            tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+        }
+        assert_eq!(pruned.load(Relaxed), 181 - 1, "rows 1..=181 may go (201 rows, keep 20), less the open one");
+        assert!(store.get(numbered(0)).await.unwrap().is_none());
+        assert!(store.get(numbered(179)).await.unwrap().is_none());
+        assert!(store.get(numbered(180)).await.unwrap().is_some());
+        assert!(store.get(numbered(1_000_000)).await.unwrap().is_some(), "an open job is never pruned");
+        let again = NewJob { job_id: numbered(0), spec_hash: "other".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+        assert!(matches!(store.admit(again, true).await.unwrap(), Admission::Inserted), "a pruned id is new again");
+    }
+
     #[test]
     fn the_wal_restarts_while_the_writer_never_pauses() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
-        let (store, _) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
+        let (store, _) = open_test(&path, 10, false, std::time::Duration::ZERO).unwrap();
         let checkpointer = Connection::open(&path).unwrap();
         checkpointer.busy_timeout(std::time::Duration::from_secs(5)).unwrap();
         let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -634,7 +797,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
             conn.execute(ins, params![&[1u8; 16][..], "h1", "succeeded", 1.0, Some(1.5), Some(r#"{"status":"ok"}"#)]).unwrap();
             conn.execute(ins, params![&[2u8; 16][..], "h2", "running", 2.0, None::<f64>, None::<String>]).unwrap();
         }
-        let (store, rec) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
+        let (store, rec) = open_test(&path, 10, false, std::time::Duration::ZERO).unwrap();
         let unfinished: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
         assert_eq!(unfinished, vec![2, 3]);
         assert_eq!(rec.finished.len(), 1);
@@ -670,7 +833,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
         assert_eq!(order, vec![1, 2, 3, 4]);
         // Opening again changes nothing.
         drop(conn);
-        let (_, rec) = Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap();
+        let (_, rec) = open_test(&path, 10, false, std::time::Duration::ZERO).unwrap();
         assert_eq!((rec.unfinished.len(), rec.finished.len()), (2, 2));
     }
 
@@ -678,7 +841,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
     fn the_open_jobs_index_serves_recovery() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
-        drop(Store::open(&path, 10, false, std::time::Duration::ZERO).unwrap());
+        drop(open_test(&path, 10, false, std::time::Duration::ZERO).unwrap());
         let conn = Connection::open(&path).unwrap();
         let plan: Vec<String> = conn
             .prepare(&format!("EXPLAIN QUERY PLAN {SELECT} WHERE state IN ('queued', 'running') ORDER BY submitted_at"))
@@ -707,7 +870,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
     fn store_cost_per_job() {
         let jobs: usize = std::env::var("STORE_COST_JOBS").ok().and_then(|v| v.parse().ok()).unwrap_or(40_000);
         let dir = tempfile::tempdir().unwrap();
-        let (store, _) = Store::open(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
+        let (store, _) = open_test(&dir.path().join("s.db"), 10, false, std::time::Duration::ZERO).unwrap();
         let job_json = format!(r#"{{"kind":"simulate","spec":{{"pad":"{}"}}}}"#, "x".repeat(170));
         let mut result = reply();
         result.result_json = format!(r#"{{"status":"ok","result":{{"pad":"{}"}}}}"#, "y".repeat(1400));
@@ -767,7 +930,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
         if let Ok(arg) = std::env::var(KILL9_CHILD) {
             let (path, full) = arg.split_once(',').map_or((arg.as_str(), false), |(p, f)| (p, f == "full"));
             let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
-            let (store, _) = Store::open(Path::new(path), 10, full, std::time::Duration::ZERO).unwrap();
+            let (store, _) = open_test(Path::new(path), 10, full, std::time::Duration::ZERO).unwrap();
             for i in 0..100u8 {
                 assert!(matches!(rt.block_on(store.admit(new_job(i, "h"), true)).unwrap(), Admission::Inserted));
                 assert_eq!(store.finish_blocking(JobId([i; 16]), reply()), Ok(true));
@@ -802,7 +965,7 @@ CREATE INDEX jobs_by_state ON jobs(state, submitted_at);
             }
             child.kill().unwrap(); // SIGKILL
             child.wait().unwrap();
-            let (_, rec) = Store::open(&path, 1000, false, std::time::Duration::ZERO).unwrap();
+            let (_, rec) = open_test(&path, 1000, false, std::time::Duration::ZERO).unwrap();
             assert_eq!(rec.finished.len(), 100, "{mode}");
             assert!(rec.finished.iter().all(|j| j.reply.as_ref() == Some(&reply())), "{mode}");
             let unfinished: Vec<u8> = rec.unfinished.iter().map(|j| j.job_id.0[0]).collect();
