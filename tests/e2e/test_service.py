@@ -232,6 +232,32 @@ def test_bus_retention_by_writer_generations_and_the_store_answers_older_jobs(en
     assert srv.poll() is None
 
 
+def test_store_retention_prunes_the_oldest_finished_jobs(env):
+    # store_retention_jobs = 8 (4 x bus_retention_jobs = 2, the least allowed): of 14 jobs the
+    # store keeps the newest 8. An id it pruned is new again: resubmitted with another spec it
+    # runs (not a conflict, not from the store); a kept id with another spec is still a conflict.
+    srv = env.server("s1", bus_retention_jobs=2, republish_limit=2, store_retention_jobs=8)
+    a = env.write("a.json", small_job(0.001))
+    b = env.write("b.json", small_job(0.002))
+    ids = [f"{0x60 + i:02x}" * 16 for i in range(14)]
+    for job_id in ids:
+        rc, doc, err = submit(env, a, "--id", job_id)
+        assert rc == 0 and doc["status"] == "ok", err
+    wait_for(lambda: metric(srv.http, "modeshaperd_store_pruned_total") == 6, 30, "6 jobs pruned from the store")
+    # Jobs 0-5 are off the bus too (their writer generations deleted), so nothing can answer
+    # for them but a new run.
+    wait_for(lambda: metric(srv.http, "modeshaperd_bus_released_total") >= 6, 30, "jobs 0-5 released from the bus")
+    rc, doc, err = submit(env, b, "--id", ids[0])
+    assert rc == 0 and doc["status"] == "ok", (rc, doc, err)
+    local = json.loads(env.cli("run", b, "--compact").stdout)
+    assert same_result(strip_volatile(doc), strip_volatile(local)) is None  # the new spec's result
+    assert metric(srv.http, "modeshaperd_store_hits_total") == 0
+    assert metric(srv.http, 'modeshaperd_jobs_total{state="succeeded"}') == 15
+    rc, doc, _ = submit(env, b, "--id", ids[13])
+    assert rc == 1 and error_of(doc) == ("conflict", "/job_id"), doc
+    assert srv.poll() is None
+
+
 def test_cancel_of_a_running_job(env):
     srv = env.server("s1")
     job_id = "44" * 16

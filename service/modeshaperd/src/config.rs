@@ -162,6 +162,8 @@ pub const DEFAULT_BUS_RETENTION_S: f64 = 3600.0;
 /// ≈ 10 GB of store at ≈ 2 KB per small job (docs/service.md, Store); months of design jobs,
 /// about 17 minutes at the 5 000 small jobs/s the server sustains.
 pub const DEFAULT_STORE_RETENTION_JOBS: u64 = 5_000_000;
+/// The store's retention must be at least this many times the bus retention (see `resolve`).
+pub const STORE_OVER_BUS: u64 = 4;
 
 fn default_server_id() -> String {
     let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
@@ -270,23 +272,28 @@ impl Config {
             return Err(bad("bus_retention_s", bus_retention_s, "must be >= 1"));
         }
         let republish_limit = f.republish_limit.or(file.republish_limit).unwrap_or(DEFAULT_REPUBLISH_LIMIT);
-        // The store must keep what the bus still serves and what a restart republishes: a job
-        // gone from the store but still on the bus would run again when resubmitted.
+        // The store must keep every job the bus may still hold, and what a restart republishes:
+        // a job gone from the store but still on the bus would run again when resubmitted while
+        // a reader could still take its earlier answer. The bus keeps an answer until
+        // bus_retention_jobs answers came after its generation (up to about 3 x that many after
+        // it, docs/service.md), or 2 x bus_retention_s; the store counts admissions (those
+        // answers plus the jobs in flight), hence the margins.
         let store_retention_jobs = f.store_retention_jobs.or(file.store_retention_jobs).unwrap_or(DEFAULT_STORE_RETENTION_JOBS);
-        let at_least = bus_retention_jobs.max(republish_limit);
+        let at_least = (STORE_OVER_BUS * bus_retention_jobs).max(republish_limit);
         if store_retention_jobs != 0 && store_retention_jobs < at_least {
             return Err(bad(
                 "store_retention_jobs",
                 store_retention_jobs,
-                &format!("must be 0 (no count limit) or at least bus_retention_jobs and republish_limit ({at_least})"),
+                &format!("must be 0 (no count limit) or at least 4 x bus_retention_jobs and republish_limit ({at_least})"),
             ));
         }
         let store_retention_s = f.store_retention_s.or(file.store_retention_s).unwrap_or(0.0);
-        if !(store_retention_s == 0.0 || (store_retention_s >= bus_retention_s && store_retention_s.is_finite())) {
+        let at_least_s = STORE_OVER_BUS as f64 * bus_retention_s;
+        if !(store_retention_s == 0.0 || (store_retention_s >= at_least_s && store_retention_s.is_finite())) {
             return Err(bad(
                 "store_retention_s",
                 store_retention_s,
-                &format!("must be 0 (no age limit) or at least bus_retention_s ({bus_retention_s})"),
+                &format!("must be 0 (no age limit) or at least 4 x bus_retention_s ({at_least_s})"),
             ));
         }
         Ok(Config {
@@ -347,12 +354,12 @@ mod tests {
             (Flags { bus_retention_jobs: Some(0), ..Flags::default() }, "bus_retention_jobs = 0"),
             (Flags { bus_retention_jobs: Some(200_000), ..Flags::default() }, "bus_retention_jobs = 200000"),
             (Flags { bus_retention_s: Some(0.5), ..Flags::default() }, "bus_retention_s = 0.5"),
-            (Flags { store_retention_jobs: Some(5000), ..Flags::default() }, "store_retention_jobs = 5000"),
+            (Flags { store_retention_jobs: Some(39_999), ..Flags::default() }, "store_retention_jobs = 39999"),
             (
-                Flags { store_retention_jobs: Some(20_000), republish_limit: Some(30_000), ..Flags::default() },
-                "store_retention_jobs = 20000",
+                Flags { store_retention_jobs: Some(40_000), republish_limit: Some(50_000), ..Flags::default() },
+                "store_retention_jobs = 40000",
             ),
-            (Flags { store_retention_s: Some(60.0), ..Flags::default() }, "store_retention_s = 60"),
+            (Flags { store_retention_s: Some(14_000.0), ..Flags::default() }, "store_retention_s = 14000"),
             (Flags { store_retention_s: Some(-1.0), ..Flags::default() }, "store_retention_s = -1"),
             (Flags { store_retention_s: Some(f64::INFINITY), ..Flags::default() }, "store_retention_s = inf"),
         ];
@@ -369,8 +376,13 @@ mod tests {
         let file: File = toml::from_str("store_retention_jobs = 0\nstore_retention_s = 86400").unwrap();
         let c = Config::resolve(Flags::default(), file).unwrap();
         assert_eq!((c.store_retention_jobs, c.store_retention_s), (0, 86400.0));
-        let c = Config::resolve(Flags { store_retention_jobs: Some(10_000), ..Flags::default() }, File::default()).unwrap();
-        assert_eq!(c.store_retention_jobs, 10_000); // = bus_retention_jobs and republish_limit: allowed
+        // 4 x bus_retention_jobs (10 000) and republish_limit (10 000): the least allowed.
+        let c = Config::resolve(Flags { store_retention_jobs: Some(40_000), ..Flags::default() }, File::default()).unwrap();
+        assert_eq!(c.store_retention_jobs, 40_000);
+        let small = Flags { bus_retention_jobs: Some(5), republish_limit: Some(5), store_retention_jobs: Some(20), ..Flags::default() };
+        assert_eq!(Config::resolve(small, File::default()).unwrap().store_retention_jobs, 20);
+        let c = Config::resolve(Flags { store_retention_s: Some(14_400.0), ..Flags::default() }, File::default()).unwrap();
+        assert_eq!(c.store_retention_s, 14_400.0); // 4 x bus_retention_s (3600)
     }
 
     #[test]

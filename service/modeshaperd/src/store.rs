@@ -94,9 +94,9 @@ impl StoreRetention {
 /// Shortest time between two prunes; a prune looks at most this many of the oldest rows plus
 /// twice the admissions since the last one (so it keeps up with any admission rate while one
 /// prune stays a short transaction: the writer thread runs it between two batches).
-const PRUNE_INTERVAL: std::time::Duration = std::time::Duration::from_millis(100);
-const PRUNE_MIN_SCAN: i64 = 256;
-const PRUNE_MAX_SCAN: i64 = 16_384;
+const PRUNE_INTERVAL: std::time::Duration = std::time::Duration::from_millis(20);
+const PRUNE_MIN_SCAN: i64 = 64;
+const PRUNE_MAX_SCAN: i64 = 4_096;
 
 /// One prune: among the `scan` oldest rows (rowid order = admission order), deletes the
 /// finished ones that `retention` no longer keeps at time `now_s`. Returns the rows deleted.
@@ -282,9 +282,13 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin
         // Prune between batches, after the last batch's answers left (never in a reply's path).
         if retention.active() && last_prune.elapsed() >= PRUNE_INTERVAL {
             let scan = (PRUNE_MIN_SCAN + 2 * admitted_since_prune).min(PRUNE_MAX_SCAN);
+            let started = std::time::Instant::now();
             match prune(&conn, retention, now(), scan) {
                 Ok(n) => {
                     pruned.fetch_add(n as u64, Relaxed);
+                    if n > 0 {
+                        tracing::debug!(rows = n, scan, ms = started.elapsed().as_secs_f64() * 1e3, "job store pruned");
+                    }
                 }
                 Err(e) => tracing::warn!(error = %e, "job store prune"),
             }
