@@ -450,6 +450,18 @@ TEST(PatternSearch, ModelSearchNeverTakesAPointTheBarrierRejects) {
   EXPECT_GT(infeasible_seen, 0);  // the rules had something to reject
 }
 
+// Each bad value of the pattern-search backend option `key` is a typed error at its path.
+void ExpectRejected(const std::string& key, std::initializer_list<const char*> bad_values) {
+  for (const char* bad : bad_values) {
+    try {
+      Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", ")" + key + "\": " + bad + "}"));
+      ADD_FAILURE() << key << " = " << bad << " was accepted";
+    } catch (const JobError& e) {
+      EXPECT_EQ(e.error().path, "/spec/backend/" + key) << bad;
+    }
+  }
+}
+
 TEST(PatternSearch, ReadsTheSearchOption) {
   EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")")).solver.pattern.search,
             PatternSearchOptions::Search::kModel);  // the default
@@ -457,14 +469,7 @@ TEST(PatternSearch, ReadsTheSearchOption) {
             PatternSearchOptions::Search::kModel);
   EXPECT_EQ(Read(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "search": "none"})")).solver.pattern.search,
             PatternSearchOptions::Search::kNone);
-  for (const char* bad : {R"("quadratic")", R"(1)", R"(true)", R"("")", R"("Model")"}) {
-    try {
-      Read(PendulumSpec("[1,2]", "tight", "strict", std::string(R"({"name": "pattern_search", "search": )") + bad + "}"));
-      ADD_FAILURE() << bad << " was accepted";
-    } catch (const JobError& e) {
-      EXPECT_EQ(e.error().path, "/spec/backend/search") << bad;
-    }
-  }
+  ExpectRejected("search", {R"("quadratic")", R"(1)", R"(true)", R"("")", R"("Model")"});
 }
 
 TEST(PatternSearch, ReadsThePollOption) {
@@ -477,14 +482,7 @@ TEST(PatternSearch, ReadsThePollOption) {
               poll)
         << name;
   }
-  for (const char* bad : {R"("mads")", R"(2)", R"("GPS_2N")"}) {
-    try {
-      Read(PendulumSpec("[1,2]", "tight", "strict", std::string(R"({"name": "pattern_search", "poll": )") + bad + "}"));
-      ADD_FAILURE() << bad << " was accepted";
-    } catch (const JobError& e) {
-      EXPECT_EQ(e.error().path, "/spec/backend/poll") << bad;
-    }
-  }
+  ExpectRejected("poll", {R"("mads")", R"(2)", R"("GPS_2N")"});
 }
 
 // [B, -B] with B orthonormal for every poll; GPS's B is the identity; the conforming MADS basis
