@@ -104,10 +104,17 @@ fn prune(conn: &Connection, retention: StoreRetention, now_s: f64, scan: i64) ->
     if !retention.active() {
         return Ok(0);
     }
-    let newest: i64 = conn.query_row("SELECT COALESCE(MAX(rowid), 0) FROM jobs", [], |r| r.get(0))?;
+    // Two queries: SQLite answers a lone MIN or MAX of the rowid from the b-tree's ends, both in
+    // one query by a scan.
+    let end = |sql: &str| conn.prepare_cached(sql)?.query_row([], |r| r.get::<_, i64>(0));
+    let oldest = end("SELECT COALESCE(MIN(rowid), 0) FROM jobs")?;
+    let newest = end("SELECT COALESCE(MAX(rowid), 0) FROM jobs")?;
     // rowid <= keep_below: more than `jobs` rows were appended after it (-1: no count limit).
     let keep_below = if retention.jobs > 0 { newest - retention.jobs as i64 } else { -1 };
     let finished_before = if retention.seconds > 0.0 { now_s - retention.seconds } else { f64::NEG_INFINITY };
+    if retention.seconds <= 0.0 && keep_below < oldest {
+        return Ok(0); // the count limit is not reached yet: no transaction at all
+    }
     let tx = rusqlite::Transaction::new_unchecked(conn, rusqlite::TransactionBehavior::Immediate)?;
     let n = tx
         .prepare_cached(
@@ -656,6 +663,7 @@ mod tests {
             st.query_map([], |r| r.get::<_, Vec<u8>>(0)).unwrap().map(|b| u32::from_le_bytes(b.unwrap()[..4].try_into().unwrap())).collect()
         };
         assert_eq!(prune(&conn, StoreRetention::KEEP_ALL, 5000.0, 1000).unwrap(), 0);
+        assert_eq!(prune(&conn, StoreRetention { jobs: 100, seconds: 0.0 }, 5000.0, 1000).unwrap(), 0); // not reached
         // Keep the newest 50 admissions' worth: rows 1..=50 (jobs 0..=49) may go, but only the
         // 20 oldest rows are looked at: jobs 0..=19 less the queued 3 and 13.
         let by_count = StoreRetention { jobs: 50, seconds: 0.0 };
