@@ -1,7 +1,8 @@
 // Time per trial per backend on the ch. VI pendulum (strict, tight), the 2x2x2 study, and the
 // SciPy SLSQP baseline of the same strict problem timed in the same run; the ratio is printed
 // as a counter (baseline seconds per trial / ours). MODESHAPER_OPTIMIZE_BENCH_TRIALS sets the
-// trials per configuration of the study (default 100, the thesis' count).
+// trials per configuration of the study (default 100, the thesis' count). BM_IpoptVsSlsqp
+// alternates Ipopt and SLSQP rounds and prints the median round ratio.
 // BM_StudyRow/* runs one row with its quality figures as counters and the process CPU time;
 // MODESHAPER_OPTIMIZE_BENCH_STALL="K,tol" overrides the pattern search stall rule there,
 // MODESHAPER_OPTIMIZE_BENCH_INDEPENDENCE=eps sets relaxed.independence.
@@ -10,11 +11,14 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <numbers>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "modeshaper/optimize/spec.h"
 
@@ -49,6 +53,61 @@ double BaselineSecondsPerTrial() {
   }();
   return value;
 }
+
+// One run of the SLSQP baseline: {seconds per trial, median J_comp}; NaN when it failed.
+std::pair<double, double> RunSlsqp(int trials, int seed) {
+  const char* root = std::getenv("MODESHAPER_SOURCE_DIR");
+  const std::string script = std::string(root ? root : ".") + "/tests/baselines/optimize_slsqp.py";
+  FILE* p = popen(("/usr/bin/python3 " + script + " " + std::to_string(trials) + " " + std::to_string(seed) + " 2>/dev/null").c_str(), "r");
+  if (p == nullptr) return {std::nan(""), std::nan("")};
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  if (pclose(p) != 0 || out.empty()) return {std::nan(""), std::nan("")};
+  const Json j = Json::parse(out);
+  return {j.value("seconds_per_trial", std::nan("")), j["j_comp"].value("median", std::nan(""))};
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? std::nan("") : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+// The per-trial ratio SLSQP / Ipopt in alternating rounds of the same invocation: each round
+// times 10 Ipopt trials (seeded starts 10r..10r+9) and then 10 SLSQP trials (its generator
+// seeded r+1), so both sides see the machine in the same state; the median, lowest and highest
+// round ratio are printed (MODESHAPER_SLSQP_ROUNDS rounds, default 7), with both sides' median
+// J_comp (equal or better J is the other half of issue 4's target).
+void BM_IpoptVsSlsqp(benchmark::State& state) {
+  const char* env = std::getenv("MODESHAPER_SLSQP_ROUNDS");
+  const int rounds = env ? std::max(1, std::atoi(env)) : 7;
+  constexpr int kTrials = 10;
+  OptimizeSpec s = Read(Spec("tight", "strict", "ipopt"));
+  auto b = MakeBackend(s.backend);
+  std::vector<double> ratios, ours_ms, theirs_ms, ours_j, theirs_j;
+  for (auto _ : state) {
+    for (int r = 0; r < rounds; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < kTrials; ++k)
+        ours_j.push_back(Optimize(s.problem, *b, s.solver, RandomStart(s.problem, 1, r * kTrials + k), JobContext()).figures.j_comp);
+      const double ours = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / kTrials;
+      const auto [theirs, j] = RunSlsqp(kTrials, r + 1);
+      ours_ms.push_back(ours * 1e3);
+      theirs_ms.push_back(theirs * 1e3);
+      theirs_j.push_back(j);
+      ratios.push_back(theirs / ours);
+    }
+  }
+  state.counters["ratio_median"] = Median(ratios);
+  state.counters["ratio_min"] = *std::min_element(ratios.begin(), ratios.end());
+  state.counters["ratio_max"] = *std::max_element(ratios.begin(), ratios.end());
+  state.counters["ipopt_ms_per_trial"] = Median(ours_ms);
+  state.counters["slsqp_ms_per_trial"] = Median(theirs_ms);
+  state.counters["ipopt_j_median"] = Median(ours_j);
+  state.counters["slsqp_j_median_of_rounds"] = Median(theirs_j);
+}
+BENCHMARK(BM_IpoptVsSlsqp)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 void BM_Trial(benchmark::State& state, const std::string& backend) {
   OptimizeSpec s = Read(Spec("tight", "strict", backend));
