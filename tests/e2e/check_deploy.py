@@ -121,7 +121,24 @@ def check_k8s():
             elif key.endswith(".toml"):
                 import tomllib  # Python 3.11
                 tomllib.loads(text)
-                print(f"ok   ConfigMap {cm}/{key}: TOML parses")
+                check_server_config(f"ConfigMap {cm}/{key}", text)
+
+
+def check_server_config(name, text):
+    """The server's own validation (`modeshaperd --check-config`), when the binary is there;
+    else only the TOML parse."""
+    server = os.environ.get("MODESHAPERD", os.path.join(ROOT, "target", "release", "modeshaperd"))
+    if not os.access(server, os.X_OK):
+        print(f"ok   {name}: TOML parses (no modeshaperd at {server} to check its fields)")
+        return
+    with tempfile.NamedTemporaryFile("w", suffix=".toml") as f:
+        f.write(text)
+        f.flush()
+        env = {k: v for k, v in os.environ.items() if not k.startswith("MODESHAPERD_")}
+        r = subprocess.run([server, "--check-config", "--config", f.name], capture_output=True, text=True, env=env, timeout=30)
+    if r.returncode != 0:
+        fail(f"{name}: modeshaperd rejects it: {r.stderr.strip()}")
+    print(f"ok   {name}: modeshaperd --check-config accepts it")
 
 
 def check_systemd():
@@ -164,6 +181,8 @@ def check_systemd():
 def main():
     try:
         check_k8s()
+        with open(os.path.join(ROOT, "deploy", "systemd", "modeshaperd.toml")) as f:
+            check_server_config("deploy/systemd/modeshaperd.toml", f.read())
         check_systemd()
     except AssertionError as e:
         print(f"FAIL {e}")

@@ -8,7 +8,7 @@ import sys
 import time
 import traceback
 
-from harness import CLI, EXAMPLES, PLANT, Env, http_get, metric, same_result, strip_volatile, wait_for
+from harness import CLI, EXAMPLES, PLANT, SERVER, Env, http_get, metric, same_result, strip_volatile, wait_for
 
 CAVITY = os.path.join(EXAMPLES, "specify_cavity.json")
 
@@ -441,6 +441,24 @@ def test_a_job_answered_within_the_status_delay_publishes_its_result_alone(env):
     r = cyclone(env, "job", env.write("slow.json", long_job(duration=1500.0)), "--id", slow, "--wait", "60", timeout=90)
     assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
     assert "status running server=s1" in r.stderr and "status succeeded server=s1" in r.stderr, r.stderr[-2000:]
+
+
+def test_check_config_validates_without_starting(env):
+    # --check-config resolves file, environment and flags like a start would, and starts
+    # nothing: a good configuration prints its resolved form (exit 0), a bad field is named
+    # (exit 2), from a flag, from the environment or from the file.
+    store = env.path("never.db")
+    r = subprocess.run([SERVER, "--check-config", "--store", store, "--store-retention-jobs", "0"], capture_output=True,
+                       text=True, env=env.vars, timeout=30)
+    assert r.returncode == 0 and "configuration ok" in r.stdout and "store_retention_jobs: 0" in r.stdout, (r.returncode, r.stdout, r.stderr)
+    assert not os.path.exists(store), "the check opened the store"
+    r = subprocess.run([SERVER, "--check-config", "--store-retention-jobs", "7"], capture_output=True, text=True, env=env.vars, timeout=30)
+    assert r.returncode == 2 and "store_retention_jobs = 7" in r.stderr, (r.returncode, r.stderr)
+    r = subprocess.run([SERVER, "--check-config"], capture_output=True, text=True, env={**env.vars, "MODESHAPERD_WORKERS": "0"}, timeout=30)
+    assert r.returncode == 2 and "workers = 0" in r.stderr, (r.returncode, r.stderr)
+    bad = env.write("bad.toml", "bus_retention_s = 0.5\n")
+    r = subprocess.run([SERVER, "--check-config", "--config", bad], capture_output=True, text=True, env=env.vars, timeout=30)
+    assert r.returncode == 2 and "bus_retention_s = 0.5" in r.stderr, (r.returncode, r.stderr)
 
 
 def test_deployment_files_are_valid(env):

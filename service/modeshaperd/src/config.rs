@@ -13,6 +13,10 @@ pub struct Flags {
     /// TOML configuration file
     #[arg(long, env = "MODESHAPERD_CONFIG")]
     pub config: Option<PathBuf>,
+    /// check the configuration (file, environment and flags) and exit: prints the resolved
+    /// configuration and exits 0, or the first bad field and exits 2; starts nothing
+    #[arg(long)]
+    pub check_config: bool,
     /// server id that requests name as their target ([A-Za-z0-9._-], 1-64 chars)
     #[arg(long, env = "MODESHAPERD_SERVER_ID")]
     pub server_id: Option<String>,

@@ -25,7 +25,12 @@ fn init_logs(cfg: &Config) {
 
 /// Parses the configuration, starts the runtime and serves until SIGTERM.
 pub fn run(flags: config::Flags) -> Result<(), String> {
+    let check_only = flags.check_config;
     let cfg = Config::load(flags)?;
+    if check_only {
+        println!("modeshaperd: configuration ok\n{cfg:#?}");
+        return Ok(());
+    }
     init_logs(&cfg);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
