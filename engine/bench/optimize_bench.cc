@@ -183,6 +183,7 @@ void BM_StudyRow(benchmark::State& state, const std::string& formulation, const 
   state.counters["j_best"] = sum.j_min;
   state.counters["phi_met"] = sum.phi_met_fraction;
   state.counters["within_1pct"] = sum.within_best_fraction;
+  state.counters["within_1pct_j"] = sum.within_best_j_fraction;
   state.counters["not_converged"] = not_converged;
   state.counters["phi_not_met"] = phi_not_met;
   state.counters["backend_not_converged"] = backend_not_converged;

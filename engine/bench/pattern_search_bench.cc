@@ -60,6 +60,7 @@ void BM_PatternRow(benchmark::State& state, const std::string& formulation, cons
   state.counters["j_best"] = r.summary.j_min;
   state.counters["phi_met"] = r.summary.phi_met_fraction;
   state.counters["within_1pct"] = r.summary.within_best_fraction;
+  state.counters["within_1pct_j"] = r.summary.within_best_j_fraction;
   const double per = 1.0 / std::max<std::size_t>(1, r.trials.size());
   state.counters["iters_per_trial"] = iterations * per;
   state.counters["polls_ok_per_trial"] = successful_polls * per;

@@ -137,6 +137,40 @@ INSTANTIATE_TEST_SUITE_P(Backends, FullyActuated,
 
 // Strict tight (phi active): the polish stops once a step lowers f by at most round-off; polishing
 // on from where it stopped lowers J by no more than that either.
+// The two "within 1 % of the best" fractions: among phi-met trials against the best phi-met J,
+// and over every trial against the least J (a relaxed design can reach the least J without
+// meeting phi); designs at round-off J count as at the best either way.
+TEST(Optimize, SummaryCountsTrialsNearTheBestWithAndWithoutPhi) {
+  auto trial = [](double j, bool met) {
+    TrialResult t;
+    t.figures.j_comp = j;
+    t.figures.phi_met = met;
+    t.solve.evaluations = 10;
+    return t;
+  };
+  const std::vector<TrialResult> trials = {trial(1.0, true), trial(1.005, true), trial(0.5, false), trial(0.502, false),
+                                           trial(2.0, true), trial(1.02, true)};
+  const StudySummary s = internal::Summarize(trials, 0.01);
+  EXPECT_EQ(s.trials, 6);
+  EXPECT_EQ(s.best_trial, 0);  // the least J among the phi-met ones
+  EXPECT_DOUBLE_EQ(s.within_best_fraction, 2.0 / 6);    // 1.0 and 1.005
+  EXPECT_DOUBLE_EQ(s.within_best_j_fraction, 2.0 / 6);  // 0.5 and 0.502
+  EXPECT_DOUBLE_EQ(s.phi_met_fraction, 4.0 / 6);
+  EXPECT_EQ(s.j_min, 0.5);
+  EXPECT_EQ(s.j_max, 2.0);
+  EXPECT_EQ(s.evaluations, 60);
+  // Round-off designs: 1e-15 and 3e-12 are both "the best" (1e-10 absolute slack).
+  const StudySummary r = internal::Summarize({trial(1e-15, true), trial(3e-12, false), trial(0.1, true)}, 0.01);
+  EXPECT_DOUBLE_EQ(r.within_best_fraction, 1.0 / 3);
+  EXPECT_DOUBLE_EQ(r.within_best_j_fraction, 2.0 / 3);
+  // No phi-met trial: the best trial is the least J, and no trial counts as near a phi-met best.
+  const StudySummary n = internal::Summarize({trial(0.3, false), trial(0.2, false)}, 0.01);
+  EXPECT_EQ(n.best_trial, 1);
+  EXPECT_EQ(n.within_best_fraction, 0.0);
+  EXPECT_DOUBLE_EQ(n.within_best_j_fraction, 0.5);
+  EXPECT_EQ(internal::Summarize({}, 0.01).trials, 0);
+}
+
 TEST(Optimize, PolishStopsOnlyWhereFurtherStepsNoLongerLowerJ) {
   OptimizeSpec s = Read(PendulumSpec());
   const internal::DesignNlp nlp(s.problem, "/spec");

@@ -43,6 +43,48 @@ Eigen::VectorXd RandomStart(const OptimizeProblem& problem, std::uint64_t seed, 
   return FullParameters(problem, d);
 }
 
+namespace internal {
+
+StudySummary Summarize(const std::vector<TrialResult>& trials, double best_fraction) {
+  StudySummary s;
+  const int total = static_cast<int>(trials.size());
+  s.trials = total;
+  std::vector<double> j;
+  int met = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < total; ++k) {
+    const auto& t = trials[static_cast<std::size_t>(k)];
+    j.push_back(t.figures.j_comp);
+    s.evaluations += t.solve.evaluations;
+    if (t.figures.phi_met) ++met;
+    if (t.figures.phi_met && t.figures.j_comp < best) {
+      best = t.figures.j_comp;
+      s.best_trial = k;
+    }
+  }
+  if (s.best_trial < 0 && total > 0) s.best_trial = static_cast<int>(std::min_element(j.begin(), j.end()) - j.begin());
+  if (total > 0) {
+    s.j_min = Quantile(j, 0);
+    s.j_q1 = Quantile(j, 0.25);
+    s.j_median = Quantile(j, 0.5);
+    s.j_q3 = Quantile(j, 0.75);
+    s.j_max = Quantile(j, 1);
+    s.phi_met_fraction = static_cast<double>(met) / total;
+    // Within (1 + f) of the best, or 1e-10 above it: designs at round-off J all count.
+    auto near = [&](double value, double of) { return value <= of * (1 + best_fraction) + 1e-10; };
+    int near_met = 0, near_any = 0;
+    for (const auto& t : trials) {
+      if (t.figures.phi_met && near(t.figures.j_comp, best)) ++near_met;
+      if (near(t.figures.j_comp, s.j_min)) ++near_any;
+    }
+    s.within_best_fraction = static_cast<double>(near_met) / total;
+    s.within_best_j_fraction = static_cast<double>(near_any) / total;
+  }
+  return s;
+}
+
+}  // namespace internal
+
 StudyResult MonteCarlo(const OptimizeProblem& problem, const Backend& backend, const SolverOptions& options,
                        const StudyOptions& study, const JobContext& ctx) {
   CheckProblem(problem, "/spec");
@@ -84,35 +126,8 @@ StudyResult MonteCarlo(const OptimizeProblem& problem, const Backend& backend, c
     t.status = t.solve.status = ctx.Cancelled() ? SolveStatus::kCancelled : SolveStatus::kTimedOut;
     t.solve.raw_status = "not_started";
   }
-  StudySummary& s = out.summary;
-  s.trials = total;
-  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::vector<double> j;
-  int met = 0;
-  double best = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < total; ++k) {
-    const auto& t = out.trials[static_cast<std::size_t>(k)];
-    j.push_back(t.figures.j_comp);
-    s.evaluations += t.solve.evaluations;
-    if (t.figures.phi_met) ++met;
-    if (t.figures.phi_met && t.figures.j_comp < best) {
-      best = t.figures.j_comp;
-      s.best_trial = k;
-    }
-  }
-  if (s.best_trial < 0 && total > 0) s.best_trial = static_cast<int>(std::min_element(j.begin(), j.end()) - j.begin());
-  if (total > 0) {
-    s.j_min = internal::Quantile(j, 0);
-    s.j_q1 = internal::Quantile(j, 0.25);
-    s.j_median = internal::Quantile(j, 0.5);
-    s.j_q3 = internal::Quantile(j, 0.75);
-    s.j_max = internal::Quantile(j, 1);
-    s.phi_met_fraction = static_cast<double>(met) / total;
-    int near = 0;
-    for (const auto& t : out.trials)
-      if (t.figures.phi_met && t.figures.j_comp <= best * (1 + study.best_fraction) + 1e-10) ++near;
-    s.within_best_fraction = static_cast<double>(near) / total;
-  }
+  out.summary = internal::Summarize(out.trials, study.best_fraction);
+  out.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 

@@ -65,6 +65,7 @@ Json ResultJson(const OptimizeSpec& s, const StudyResult& r) {
         {"j_comp", {{"min", Real(sum.j_min)}, {"q1", Real(sum.j_q1)}, {"median", Real(sum.j_median)}, {"q3", Real(sum.j_q3)}, {"max", Real(sum.j_max)}}},
         {"phi_met_fraction", sum.phi_met_fraction},
         {"within_1pct_of_best_fraction", sum.within_best_fraction},
+        {"within_1pct_of_best_j_fraction", sum.within_best_j_fraction},
         {"status_counts", counts},
         {"evaluations", sum.evaluations},
         {"seconds", sum.seconds}}},

@@ -20,6 +20,12 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
 // status keeps the backend's word.
 SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures, double feasibility_tolerance);
 
+// The study's summary of its trials (StudySummary, without `seconds`): quartiles over all
+// trials, the best trial (least J_comp among those meeting phi, else least J_comp), and the
+// fractions within `best_fraction` of the best J — among phi-met trials against the best
+// phi-met one, and over all trials against the least J (phi not asked).
+StudySummary Summarize(const std::vector<TrialResult>& trials, double best_fraction);
+
 // Linear-interpolation quantile (NumPy's default) of unsorted values.
 double Quantile(std::vector<double> values, double q);
 

@@ -58,6 +58,9 @@ struct StudySummary {
   double j_min = 0, j_q1 = 0, j_median = 0, j_q3 = 0, j_max = 0;  // over all trials
   double phi_met_fraction = 0;
   double within_best_fraction = 0;       // among phi-met trials, J_comp <= (1 + f) * best
+  // Every trial, phi met or not, with J_comp <= (1 + f) * the least J_comp of all: how many
+  // starts reach the best J (the relaxed formulation's cost does not see phi on A~).
+  double within_best_j_fraction = 0;
   int best_trial = -1;                   // least J_comp among phi-met trials, else least J_comp
   long long evaluations = 0;
   double seconds = 0;                    // wall time of the study
