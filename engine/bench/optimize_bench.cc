@@ -38,22 +38,6 @@ Json Spec(const std::string& preset, const std::string& formulation, const std::
 
 OptimizeSpec Read(const Json& s) { return ReadOptimizeSpec(Reader(s, "/spec")); }
 
-// Seconds per trial of tests/baselines/optimize_slsqp.py (run once per process).
-double BaselineSecondsPerTrial() {
-  static const double value = [] {
-    const char* root = std::getenv("MODESHAPER_SOURCE_DIR");
-    const std::string script = std::string(root ? root : ".") + "/tests/baselines/optimize_slsqp.py";
-    FILE* p = popen(("/usr/bin/python3 " + script + " 10 1 2>/dev/null").c_str(), "r");
-    if (p == nullptr) return std::nan("");
-    std::string out;
-    char buf[512];
-    while (fgets(buf, sizeof buf, p) != nullptr) out += buf;
-    if (pclose(p) != 0 || out.empty()) return std::nan("");
-    return Json::parse(out).value("seconds_per_trial", std::nan(""));
-  }();
-  return value;
-}
-
 // One run of the SLSQP baseline: {seconds per trial, median J_comp}; NaN when it failed.
 std::pair<double, double> RunSlsqp(int trials, int seed) {
   const char* root = std::getenv("MODESHAPER_SOURCE_DIR");
@@ -68,6 +52,13 @@ std::pair<double, double> RunSlsqp(int trials, int seed) {
   return {j.value("seconds_per_trial", std::nan("")), j["j_comp"].value("median", std::nan(""))};
 }
 
+// Seconds per trial of tests/baselines/optimize_slsqp.py, 10 trials, seed 1 (run once per process).
+double BaselineSecondsPerTrial() {
+  static const double value = RunSlsqp(10, 1).first;
+  return value;
+}
+
+// The bench sees only the public headers (internal::Quantile is the engine's).
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();

@@ -439,16 +439,15 @@ class PatternSearch : public Backend {
       else if (progressive && feasible.ok && infeasible.ok) from_feasible = feasible.f <= infeasible.f;
       const Candidate& center = from_feasible ? feasible : infeasible;
       if (!center.ok) { status = SolveStatus::kDiverged; result->raw_status = "start_not_evaluable"; break; }
-      if (o.poll == PatternSearchOptions::Poll::kMadsOrthogonal) {
-        dirs = PollDirections(n, o.poll, &rng);
-      } else if (o.poll == PatternSearchOptions::Poll::kMadsConforming) {
-        for (int k = 0; k < n; ++k) {
+      if (o.poll != PatternSearchOptions::Poll::kGps2N) {  // MADS: new directions every iteration
+        const bool conforming = o.poll == PatternSearchOptions::Poll::kMadsConforming;
+        for (int k = 0; conforming && k < n; ++k) {
           const int i = polled[static_cast<std::size_t>(k)];
           const double step = mesh * nlp.scale()(i);
           near_bound[static_cast<std::size_t>(k)] =
               center.x(i) - nlp.lower()(i) <= step || nlp.upper()(i) - center.x(i) <= step;
         }
-        dirs = PollDirections(n, o.poll, &rng, &near_bound);
+        dirs = PollDirections(n, o.poll, &rng, conforming ? &near_bound : nullptr);
       }
       // Takes c as an incumbent when it is better (2) or, progressive barrier, only lowers the
       // infeasible incumbent's violation (1); 0: rejected.

@@ -273,9 +273,16 @@ fn admit(conn: &Connection, job: &NewJob, insert: bool) -> rusqlite::Result<Admi
 }
 
 /// The next operation; an empty channel is checked again for `spin` before the thread sleeps
-/// (`spin::spin_for`). None once every sender is gone.
-fn next_op(ops: &mpsc::Receiver<Op>, spin: std::time::Duration) -> Option<Op> {
-    crate::spin::spin_for(spin, || ops.try_recv().ok()).or_else(|| ops.recv().ok())
+/// (`spin::spin_for`), then waited for, at most `wake` when given (Timeout). Disconnected once
+/// every sender is gone.
+fn next_op(ops: &mpsc::Receiver<Op>, spin: std::time::Duration, wake: Option<std::time::Duration>) -> Result<Op, mpsc::RecvTimeoutError> {
+    if let Some(op) = crate::spin::spin_for(spin, || ops.try_recv().ok()) {
+        return Ok(op);
+    }
+    match wake {
+        Some(d) => ops.recv_timeout(d),
+        None => ops.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
+    }
 }
 
 /// `open`: the jobs admitted (or recovered) and not answered yet; only these take a reply, so
@@ -302,21 +309,11 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin
             last_prune = std::time::Instant::now();
             admitted_since_prune = 0;
         }
-        let first = if retention.active() {
-            // Wake for the next prune even when no operation comes.
-            match crate::spin::spin_for(spin, || ops.try_recv().ok()) {
-                Some(op) => op,
-                None => match ops.recv_timeout(PRUNE_INTERVAL) {
-                    Ok(op) => op,
-                    Err(mpsc::RecvTimeoutError::Timeout) => continue,
-                    Err(mpsc::RecvTimeoutError::Disconnected) => break,
-                },
-            }
-        } else {
-            match next_op(&ops, spin) {
-                Some(op) => op,
-                None => break,
-            }
+        // With a retention, wake for the next prune even when no operation comes.
+        let first = match next_op(&ops, spin, retention.active().then_some(PRUNE_INTERVAL)) {
+            Ok(op) => op,
+            Err(mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
         };
         let mut batch = vec![first];
         while batch.len() < MAX_BATCH {
