@@ -6,7 +6,6 @@
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::ptr::NonNull;
 
-use tokio::sync::mpsc::UnboundedSender;
 
 use crate::job::JobId;
 
@@ -198,9 +197,14 @@ pub struct ServerInfo<'a> {
     pub max_request_bytes: u64,
 }
 
+/// Where the listener threads deliver requests and cancels. It runs on a Fast DDS reception
+/// thread: it must be quick and must not call into the bus itself (hand publishing to
+/// another thread), or a writer rotation or `stop` could wait on it.
+pub type Sink = Box<dyn Fn(Inbound) + Send + Sync>;
+
 pub struct Bus {
     raw: NonNull<ffi::Server>,
-    sink: *mut UnboundedSender<Inbound>,
+    sink: *mut Sink,
 }
 
 // The shim's publish functions are thread-safe; the sink is only read by listener threads.
@@ -219,8 +223,16 @@ unsafe fn text(p: *const c_char) -> String {
     }
 }
 
+/// A panic must not unwind into Fast DDS (it would abort the process): it is logged and the
+/// event dropped.
+fn deliver(sink: &Sink, event: Inbound) {
+    if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| sink(event))).is_err() {
+        tracing::error!("a request or cancel panicked in its handler; dropped");
+    }
+}
+
 unsafe extern "C" fn on_request(user: *mut c_void, r: *const ffi::Request) {
-    let sink = &*(user as *const UnboundedSender<Inbound>);
+    let sink = &*(user as *const Sink);
     let r = &*r;
     let mut id = [0u8; 16];
     id.copy_from_slice(std::slice::from_raw_parts(r.job_id, 16));
@@ -229,7 +241,7 @@ unsafe extern "C" fn on_request(user: *mut c_void, r: *const ffi::Request) {
     } else {
         std::slice::from_raw_parts(r.job_json as *const u8, r.job_json_len).to_vec()
     };
-    let _ = sink.send(Inbound::Request(Request {
+    deliver(sink, Inbound::Request(Request {
         job_id: JobId(id),
         client_id: text(r.client_id),
         target: text(r.target),
@@ -245,15 +257,16 @@ unsafe extern "C" fn on_control(user: *mut c_void, job_id: *const u8, action: c_
     if action != CANCEL {
         return;
     }
-    let sink = &*(user as *const UnboundedSender<Inbound>);
+    let sink = &*(user as *const Sink);
     let mut id = [0u8; 16];
     id.copy_from_slice(std::slice::from_raw_parts(job_id, 16));
-    let _ = sink.send(Inbound::Cancel { job_id: JobId(id), client_id: text(client_id) });
+    deliver(sink, Inbound::Cancel { job_id: JobId(id), client_id: text(client_id) });
 }
 
 impl Bus {
-    /// Joins the domain as `server_id`; requests and cancels go to `sink`.
-    pub fn open(domain: i32, server_id: &str, profiles: Option<&str>, sink: UnboundedSender<Inbound>) -> Result<Bus, String> {
+    /// Joins the domain as `server_id`; requests and cancels go to `sink`, on the listener
+    /// threads.
+    pub fn open(domain: i32, server_id: &str, profiles: Option<&str>, sink: Sink) -> Result<Bus, String> {
         let id = cstring(server_id);
         let profiles = profiles.map(cstring);
         let sink = Box::into_raw(Box::new(sink));

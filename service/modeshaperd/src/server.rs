@@ -1,10 +1,11 @@
 //! The design server: admission, the worker pool, cancellation, time limits, recovery after a
 //! restart and graceful shutdown, wired to the bus and the job store.
 //!
-//! A request flows: bus listener -> `admit` on the runtime (cheap checks) -> the store thread
-//! decides new / resubmitted / conflicting in a group commit and, once committed, puts a new
-//! job straight on the work queue -> one of `workers` engine threads runs it -> the reply is
-//! committed to the store (group commit again), then published.
+//! A request flows: `admit` on the bus's listener thread (cheap checks; a job with room goes
+//! on the work queue at once) -> the store thread decides new / resubmitted / conflicting in a
+//! group commit, in parallel -> one of `workers` engine threads runs the job -> the reply is
+//! committed to the store (group commit again), then published: by the store thread itself
+//! when the commit holds this reply alone and the publisher is idle, else by the publisher.
 //!
 //! Statuses: a job's queued / running state is published by the status ticker once the job
 //! is `status_delay` old, so a job that ends sooner costs one result and one final status
@@ -15,7 +16,6 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use modeshaper_engine::CancelToken;
-use tokio::sync::mpsc;
 
 use crate::bus::{Bus, Inbound, Reply, Request, SampleIdentity, ServerInfo, State};
 use crate::config::Config;
@@ -78,11 +78,64 @@ struct Committed {
 }
 
 /// Committed replies: one publisher thread drains them (all that are there per wake-up), so
-/// that engine threads never wait for commits and a group commit costs one wake-up.
+/// that engine threads never wait for commits and a group commit costs one wake-up. A commit
+/// that holds a single reply, with the publisher idle, is published by the store thread
+/// itself (`finish`): that saves a small job one thread hand-off.
 #[derive(Default)]
 struct PublishQueue {
     replies: Mutex<VecDeque<Committed>>,
     ready: Condvar,
+    /// The publisher thread holds a batch.
+    busy: AtomicBool,
+}
+
+/// Hands the bus's requests and cancels to the server. Until the server is ready (`open`) they
+/// wait here in order; after `close` (shutdown) they are dropped, as a stopped server's are.
+#[derive(Default)]
+struct Inlet {
+    handler: std::sync::OnceLock<Box<dyn Fn(Inbound) + Send + Sync>>,
+    early: Mutex<Vec<Inbound>>,
+    closed: AtomicBool,
+}
+
+impl Inlet {
+    fn deliver(&self, event: Inbound) {
+        if self.closed.load(SeqCst) {
+            return;
+        }
+        if let Some(h) = self.handler.get() {
+            return h(event);
+        }
+        let mut early = self.early.lock().unwrap();
+        match self.handler.get() {
+            Some(h) => {
+                drop(early);
+                h(event)
+            }
+            None => early.push(event),
+        }
+    }
+
+    /// Handles what waited, then everything as it comes; the handler is installed only once
+    /// nothing waits any more, so that the order of arrival is kept.
+    fn open(&self, handler: Box<dyn Fn(Inbound) + Send + Sync>) {
+        loop {
+            let mut early = self.early.lock().unwrap();
+            if early.is_empty() {
+                let _ = self.handler.set(handler);
+                return;
+            }
+            let waiting = std::mem::take(&mut *early);
+            drop(early);
+            for event in waiting {
+                handler(event);
+            }
+        }
+    }
+
+    fn close(&self) {
+        self.closed.store(true, SeqCst);
+    }
 }
 
 /// Admitted jobs waiting for an engine thread.
@@ -223,6 +276,13 @@ impl Shared {
         self.metrics.bus_retired_generations.store(r.retired_generations() as u64, Relaxed);
     }
 
+    /// Runs `f` on the runtime. The listener threads that run `admit` and `cancel` must not
+    /// publish or touch the bus retention themselves (see `bus::Sink`).
+    fn later(self: &Arc<Self>, f: impl FnOnce(&Shared) + Send + 'static) {
+        let s = self.clone();
+        self.rt.spawn(async move { f(&s) });
+    }
+
     fn reject(&self, req: &Request, reply: Reply) {
         tracing::debug!(job = %req.job_id, client = %req.client_id, code = %reply.error_code, path = %reply.error_path, "rejected");
         self.metrics.rejected(&reply.error_code);
@@ -323,16 +383,17 @@ impl Shared {
     }
 }
 
-/// Cheap checks and the in-memory view first; the store settles new versus resubmitted.
+/// Cheap checks and the in-memory view first; the store settles new versus resubmitted. Runs
+/// on the bus's listener thread (`bus::Sink`): whatever it publishes goes through `later`.
 fn admit(shared: &Arc<Shared>, req: Request) {
     shared.metrics.received.fetch_add(1, Relaxed);
     if !shared.accepting.load(Relaxed) {
-        shared.reject(&req, Reply::rejected("busy", "", "the server is shutting down; retry on another server".into()));
-        return;
+        let reply = Reply::rejected("busy", "", "the server is shutting down; retry on another server".into());
+        return shared.later(move |s| s.reject(&req, reply));
     }
     let checked = match job::check(&req, &shared.cfg.server_id, shared.cfg.max_request_bytes as usize, &shared.kinds) {
         Ok(c) => c,
-        Err(reply) => return shared.reject(&req, reply),
+        Err(reply) => return shared.later(move |s| s.reject(&req, reply)),
     };
     let room;
     let cancel_token;
@@ -345,10 +406,12 @@ fn admit(shared: &Arc<Shared>, req: Request) {
                 // With a status delay the ticker's announcement (TRANSIENT_LOCAL) stands, or,
                 // for a job younger than the delay, its result soon does.
                 if shared.every_status() {
-                    shared.bus.publish_status(&req.job_id, &client, state, 0.0, state.name(), "");
+                    shared.later(move |s| {
+                        s.bus.publish_status(&req.job_id, &client, state, 0.0, state.name(), "");
+                    });
                 }
             } else {
-                shared.conflict(&req);
+                shared.later(move |s| s.conflict(&req));
             }
             return;
         }
@@ -454,10 +517,30 @@ fn finish(
                 }
                 Err(e) => tracing::error!(job = %id, error = %e, "job store: result not recorded"),
             }
-            s.publish.replies.lock().unwrap().push_back(Committed { id, client_id, reply, identity, arrived, final_status });
+            let c = Committed { id, client_id, reply, identity, arrived, final_status };
+            let mut queue = s.publish.replies.lock().unwrap();
+            if crate::store::lone_reply() && queue.is_empty() && !s.publish.busy.load(SeqCst) {
+                drop(queue);
+                publish_committed(&s, c);
+                s.info_dirty.store(true, Relaxed);
+                return;
+            }
+            queue.push_back(c);
+            drop(queue);
             s.publish.ready.notify_one();
         }),
     );
+}
+
+/// Publishes one committed reply: its result, and its final status when one is due.
+fn publish_committed(shared: &Shared, c: Committed) {
+    shared.retain(&c.id);
+    shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
+    if c.final_status {
+        shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
+    }
+    shared.metrics.finished(c.reply.state);
+    shared.metrics.observe_latency(c.arrived.elapsed().as_secs_f64());
 }
 
 fn publisher_loop(shared: Arc<Shared>) {
@@ -466,18 +549,14 @@ fn publisher_loop(shared: Arc<Shared>) {
             if q.is_empty() {
                 None
             } else {
+                shared.publish.busy.store(true, SeqCst);
                 Some(q.drain(..).collect())
             }
         });
         for c in batch {
-            shared.retain(&c.id);
-            shared.bus.publish_result(&c.id, &c.client_id, &c.reply, false, c.identity);
-            if c.final_status {
-                shared.bus.publish_status(&c.id, &c.client_id, c.reply.state, 1.0, "", &c.reply.error_message);
-            }
-            shared.metrics.finished(c.reply.state);
-            shared.metrics.observe_latency(c.arrived.elapsed().as_secs_f64());
+            publish_committed(&shared, c);
         }
+        shared.publish.busy.store(false, SeqCst);
         shared.info_dirty.store(true, Relaxed);
     }
 }
@@ -694,8 +773,12 @@ pub async fn run(cfg: Config) -> Result<(), String> {
     let store_retention = StoreRetention { jobs: cfg.store_retention_jobs, seconds: cfg.store_retention_s };
     let (store, recovery) =
         Store::open(&cfg.store, cfg.republish_limit as usize, cfg.store_full_sync, cfg.idle_spin, store_retention, store_pruned.clone())?;
-    let (inbound_tx, mut inbound) = mpsc::unbounded_channel();
-    let bus = Bus::open(cfg.domain, &cfg.server_id, cfg.dds_profiles.as_ref().and_then(|p| p.to_str()), inbound_tx)
+    let inlet = Arc::new(Inlet::default());
+    let sink = {
+        let inlet = inlet.clone();
+        Box::new(move |event| inlet.deliver(event))
+    };
+    let bus = Bus::open(cfg.domain, &cfg.server_id, cfg.dds_profiles.as_ref().and_then(|p| p.to_str()), sink)
         .map_err(|e| format!("dds: {e}"))?;
     let http = match cfg.http {
         Some(addr) => Some(crate::http::bind(addr).await?),
@@ -745,20 +828,18 @@ pub async fn run(cfg: Config) -> Result<(), String> {
     shared.publish_info();
     let tasks = vec![tokio::spawn(status_ticker(shared.clone())), tokio::spawn(publish_info_loop(shared.clone()))];
     let http_task = http.map(|l| tokio::spawn(crate::http::serve(l, shared.clone())));
-    let admission = {
+    {
+        // From here on requests and cancels are handled on the listener threads as they
+        // arrive (those that came during the start first, in order).
         let shared = shared.clone();
-        tokio::spawn(async move {
-            while let Some(event) = inbound.recv().await {
-                match event {
-                    Inbound::Request(req) => admit(&shared, req),
-                    Inbound::Cancel { job_id, client_id } => cancel(&shared, job_id, &client_id),
-                }
-            }
-        })
-    };
+        inlet.open(Box::new(move |event| match event {
+            Inbound::Request(req) => admit(&shared, req),
+            Inbound::Cancel { job_id, client_id } => cancel(&shared, job_id, &client_id),
+        }));
+    }
     shutdown_signal().await;
     drain(&shared).await;
-    admission.abort();
+    inlet.close();
     for t in tasks {
         t.abort();
     }
@@ -796,6 +877,48 @@ pub async fn run(cfg: Config) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn cancel_of(n: u8) -> Inbound {
+        Inbound::Cancel { job_id: JobId([n; 16]), client_id: format!("c{n}") }
+    }
+
+    fn number(event: &Inbound) -> u8 {
+        match event {
+            Inbound::Cancel { job_id, .. } => job_id.0[0],
+            Inbound::Request(r) => r.job_id.0[0],
+        }
+    }
+
+    /// Events before `open` wait and are handled first, in order, also when more arrive from
+    /// another thread while they are handled; after `close` nothing is handled.
+    #[test]
+    fn the_inlet_keeps_the_order_of_arrival_across_open_and_drops_after_close() {
+        let inlet = Arc::new(Inlet::default());
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        for n in 0..3 {
+            inlet.deliver(cancel_of(n));
+        }
+        let feeder = {
+            let inlet = inlet.clone();
+            std::thread::spawn(move || {
+                for n in 3..200 {
+                    inlet.deliver(cancel_of(n));
+                }
+            })
+        };
+        {
+            let seen = seen.clone();
+            inlet.open(Box::new(move |e| {
+                std::thread::sleep(Duration::from_micros(20));
+                seen.lock().unwrap().push(number(&e));
+            }));
+        }
+        feeder.join().unwrap();
+        inlet.deliver(cancel_of(200));
+        inlet.close();
+        inlet.deliver(cancel_of(201));
+        assert_eq!(*seen.lock().unwrap(), (0..=200).collect::<Vec<u8>>());
+    }
 
     #[test]
     fn a_spinning_take_gets_what_arrives_while_it_spins_and_after_it_sleeps() {

@@ -1,6 +1,6 @@
 //! Bounded busy waits before a thread sleeps on an empty queue (`idle_spin_us`): a sleeping
 //! thread is woken tens of µs later, more when its vCPU has gone idle, and a small job crosses
-//! three hand-offs (engine, store, publisher).
+//! two or three hand-offs (engine, store, publisher).
 
 use std::time::{Duration, Instant};
 

@@ -171,6 +171,19 @@ pub type AdmitDone = Box<dyn FnOnce(Result<Admission, String>) + Send>;
 /// Ok(false) not an open job (nothing written).
 pub type FinishDone = Box<dyn FnOnce(Result<bool, String>) + Send>;
 
+thread_local! {
+    /// Set on the store thread while it runs the answers of a transaction that recorded
+    /// exactly one reply (`lone_reply`).
+    static LONE_REPLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// True inside a `FinishDone` whose transaction recorded no other reply: the store has nothing
+/// else of that commit to hand on, so a caller may do a short follow-up (one publish) itself
+/// instead of waking another thread for it.
+pub fn lone_reply() -> bool {
+    LONE_REPLY.with(|c| c.get())
+}
+
 enum Op {
     Admit { job: NewJob, insert: bool, done: AdmitDone },
     Barrier { done: oneshot::Sender<()> },
@@ -322,6 +335,7 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin
                 Err(_) => break,
             }
         }
+        let lone = batch.iter().filter(|op| matches!(op, Op::Finish { .. })).count() == 1;
         // Admissions are answered inside the transaction (they read what earlier operations of
         // the batch wrote), but the answers leave only after the commit.
         let mut answers: Vec<Box<dyn FnOnce(Result<(), String>)>> = Vec::new();
@@ -366,9 +380,11 @@ fn run(conn: Connection, ops: mpsc::Receiver<Op>, mut open: HashSet<JobId>, spin
         if let Err(e) = &committed {
             tracing::error!(error = %e, "job store transaction failed");
         }
+        LONE_REPLY.with(|c| c.set(lone));
         for answer in answers {
             answer(committed.clone());
         }
+        LONE_REPLY.with(|c| c.set(false));
     }
 }
 
@@ -563,6 +579,38 @@ mod tests {
         }
         assert!(matches!(store.admit(new_job(2, "h"), false).await.unwrap(), Admission::NotInserted));
         assert!(store.get(JobId([2; 16])).await.unwrap().is_none());
+    }
+
+    /// `lone_reply` is true only inside the answer of a commit that recorded one reply: two
+    /// replies that wait together (the store held up by another connection's write lock) are
+    /// committed together and both see false; a reply alone sees true; outside, false.
+    #[tokio::test]
+    async fn lone_reply_tells_a_commit_of_one_reply_from_a_group_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.db");
+        let (store, _) = open_test(&path, 10, false, std::time::Duration::ZERO).unwrap();
+        for id in 1..=3 {
+            store.admit(new_job(id, "h"), true).await.unwrap();
+        }
+        let (seen_tx, seen_rx) = std::sync::mpsc::channel();
+        let finish = |id: u8| {
+            let seen = seen_tx.clone();
+            store.finish_then(JobId([id; 16]), reply(), Box::new(move |r| seen.send((id, r.unwrap(), lone_reply())).unwrap()));
+        };
+        let blocker = Connection::open(&path).unwrap();
+        blocker.execute_batch("BEGIN IMMEDIATE").unwrap();
+        store.set_state(JobId([3; 16]), State::Running); // the store thread now waits for the lock
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        finish(1);
+        finish(2);
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        blocker.execute_batch("COMMIT").unwrap();
+        let mut group: Vec<_> = (0..2).map(|_| seen_rx.recv_timeout(std::time::Duration::from_secs(10)).unwrap()).collect();
+        group.sort_by_key(|s| s.0);
+        assert_eq!(group, vec![(1, true, false), (2, true, false)]);
+        finish(3);
+        assert_eq!(seen_rx.recv_timeout(std::time::Duration::from_secs(10)).unwrap(), (3, true, true));
+        assert!(!lone_reply());
     }
 
     #[tokio::test]
