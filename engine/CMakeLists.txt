@@ -7,6 +7,13 @@ list(FILTER MODESHAPER_ENGINE_SOURCES EXCLUDE REGEX "c_api_export\\.cc$")
 add_library(modeshaper ${MODESHAPER_ENGINE_SOURCES})
 add_library(modeshaper::modeshaper ALIAS modeshaper)
 include(cmake/modeshaperDependencies.cmake)
+# The job hash alone, for the engine and the client SDK (one implementation of the canonical
+# text; the SDK checks answers against it).
+add_library(modeshaper_job_hash STATIC job_hash/job_hash.cc)
+target_include_directories(modeshaper_job_hash PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(modeshaper_job_hash PUBLIC nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto
+  $<BUILD_INTERFACE:modeshaper_warnings>)
 target_include_directories(modeshaper
   PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -15,11 +22,11 @@ target_include_directories(modeshaper
   PRIVATE src)
 target_link_libraries(modeshaper
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenSSL::Crypto PkgConfig::IPOPT NLopt::nlopt modeshaper::suitesparse
+  PRIVATE modeshaper_job_hash OpenSSL::Crypto PkgConfig::IPOPT NLopt::nlopt modeshaper::suitesparse
     $<BUILD_INTERFACE:modeshaper_warnings>)
 set_target_properties(modeshaper PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
-install(TARGETS modeshaper EXPORT modeshaperTargets
+install(TARGETS modeshaper modeshaper_job_hash EXPORT modeshaperTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
@@ -42,7 +49,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/modeshaperConfig.cmake
 if(MODESHAPER_BUILD_TESTS)
   file(GLOB MODESHAPER_ENGINE_TESTS CONFIGURE_DEPENDS tests/*_test.cc)
   add_executable(engine_tests ${MODESHAPER_ENGINE_TESTS})
-  target_link_libraries(engine_tests PRIVATE modeshaper GTest::gtest GTest::gtest_main
+  target_link_libraries(engine_tests PRIVATE modeshaper OpenSSL::Crypto GTest::gtest GTest::gtest_main
     modeshaper_warnings)
   target_include_directories(engine_tests PRIVATE src tests)
   include(GoogleTest)

@@ -4,6 +4,9 @@
 #include <numbers>
 
 #include <gtest/gtest.h>
+#include <openssl/evp.h>
+
+#include <cstdio>
 
 #include "modeshaper/version.h"
 #include "test_util.h"
@@ -31,6 +34,44 @@ TEST(Job, HashDependsOnTheSpecNotOnKeyOrder) {
   EXPECT_EQ(JobHash(a), JobHash(b));
   b["spec"]["period"] = 2.5;
   EXPECT_NE(JobHash(a), JobHash(b));
+}
+
+// The hash as it was computed before it moved to job_hash.cc (a copied canonical object,
+// dumped, hashed by the implicit SHA-256 fetch): stored jobs and clients' expectations depend
+// on the values staying the same.
+std::string ReferenceHash(const Json& job) {
+  Json canonical = {{"kind", job.value("kind", Json())},
+                    {"spec", job.value("spec", Json())},
+                    {"options", job.value("options", Json::object())}};
+  const std::string text = canonical.dump();
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_Digest(text.data(), text.size(), digest, &len, EVP_sha256(), nullptr);
+  std::string hex = "sha256:";
+  char two[3];
+  for (unsigned int i = 0; i < len; ++i) {
+    std::snprintf(two, sizeof two, "%02x", digest[i]);
+    hex += two;
+  }
+  return hex;
+}
+
+TEST(Job, HashKeepsItsValues) {
+  const char* docs[] = {
+      R"({"kind":"specify","spec":{"period":2.0}})",
+      R"({"spec":{"period":2.0},"kind":"specify","options":{"seed":7,"threads":2}})",
+      R"({"kind":"simulate"})",
+      R"({"spec":[1,2.5e-300,-0.0,1e300,12345678901234567890]})",
+      R"({})",
+      R"({"kind":null,"options":null,"spec":null,"id":"x","label":"y"})",
+      R"({"kind":"specify","spec":{"name":"caf\u00e9 \ud83d\ude00 \"q\" \\ \n","z":{},"a":[]}})",
+      R"({"kind":3,"spec":{"b":{"d":1,"c":2},"a":true}})",
+  };
+  for (const char* d : docs) EXPECT_EQ(JobHash(Json::parse(d)), ReferenceHash(Json::parse(d))) << d;
+  // Against a digest from outside this code: printf '%s' '{"kind":"specify","options":{},"spec":{"period":2.0}}' | sha256sum
+  EXPECT_EQ(JobHash(Json::parse(R"({"spec":{"period":2.0},"kind":"specify"})")),
+            "sha256:d50178b3640d78d2b973fc52bf16efc5b6ea4422a5d5314b754dc72dabd02a9e");
+  EXPECT_THROW(JobHash(Json::array()), std::invalid_argument);
 }
 
 TEST(Job, SameJobGivesTheSameResult) {

@@ -571,6 +571,9 @@ int main(int argc, char** argv) {
         {"engine_p50", Percentile(engine_s, 0.5)}, {"engine_p99", Percentile(engine_s, 0.99)}}}};
   out["service_small_job"]["failures"] = failures;
   out["service_small_job"]["client_cpu_us_per_job"] = client_cpu_us_per_job;
+  const modeshaper::sdk::AnswerChecks checks = client.answer_checks();
+  out["service_small_job"]["answers_taken"] = {{"by_identity", checks.by_identity}, {"by_hash", checks.by_hash},
+                                               {"without_hash", checks.without_hash}, {"refused", checks.refused}};
   out["bare_fastdds"]["client_cpu_us_per_pair"] = bare_cpu_us_per_pair;
   out["bare_fastdds"]["unregister_failures"] = bare_unregister_failures;
   out["bare_fastdds"]["request_history_left"] = bare_history_left;

@@ -159,6 +159,12 @@ def test_same_id_with_a_different_spec_is_a_conflict(env):
     assert submit(env, a, "--id", job_id)[0] == 0
     rc, doc, _ = submit(env, b, "--id", job_id)
     assert rc == 1 and error_of(doc) == ("conflict", "/job_id"), doc
+    # The same client id too (a restarted client): the first job's answer, still on the bus
+    # (TRANSIENT_LOCAL) and passing the client's filter, is not taken as the second's.
+    job_id = "12" * 16
+    assert submit(env, a, "--id", job_id, "--client-id", "restarted")[0] == 0
+    rc, doc, _ = submit(env, b, "--id", job_id, "--client-id", "restarted")
+    assert rc == 1 and error_of(doc) == ("conflict", "/job_id"), doc
 
 
 def test_resubmission_after_client_restart_returns_the_stored_result(env):

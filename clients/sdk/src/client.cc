@@ -2,12 +2,14 @@
 #include "modeshaper/sdk/client.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
 #include <deque>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -28,7 +30,10 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/Guid.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
+#include <fastdds/rtps/common/WriteParams.h>
 #include <nlohmann/json.hpp>
+
+#include "modeshaper/job_hash.h"
 
 #include "bus_common.h"
 #include "modeshaper_busPubSubTypes.h"
@@ -134,6 +139,11 @@ struct Job::Pending {
   bool done = false;
   Status status;
   ProgressFn progress;
+  // What an answer is checked against (`AcceptsAnswer`): the request's sample identity, once
+  // written (under mu), and the job text, hashed only for an answer that does not name it.
+  rtps::SampleIdentity request;
+  std::string job_json;
+  std::optional<std::string> job_hash;
 };
 
 struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterListener {
@@ -167,6 +177,9 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   };
   std::deque<Answered> answered;
   std::size_t submits = 0;           // for the occasional sweep of expired `pending` entries
+  // How answers were taken (`AcceptsAnswer`); `Client::answer_checks`.
+  std::atomic<std::uint64_t> answers_by_identity{0}, answers_by_hash{0}, answers_without_hash{0},
+      answers_refused{0};
 
   // What the status and result readers received, by job id (for Lookup / LookupStatus). The
   // listeners *take* samples: Fast DDS 2.9 finds not-yet-read samples by walking every
@@ -354,6 +367,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       if (!p) continue;
       std::lock_guard<std::mutex> lock(p->mu);
       if (p->done) continue;
+      if (!AcceptsAnswer(*p, info.related_sample_identity, r.result_json())) continue;
       p->done = true;
       // The answer proves the request arrived: its instance is released (so that the request
       // writer's instance limit bounds jobs in flight, not jobs ever sent) by the next
@@ -369,6 +383,31 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       p->status.state = o.state;
       p->promise.set_value(std::move(o));
     }
+  }
+
+  // Whether a result is the answer to this job, not an earlier job's under the same id (a
+  // TRANSIENT_LOCAL answer still on the bus, or republished after a server restart, reaches
+  // a client that reuses the id with another spec before the server's conflict does). An
+  // answer to this very request (its related_sample_identity) is; any other is when it holds
+  // no engine job_hash (the server's own answers: conflict, busy, rejections) or the hash of
+  // this job's text. Called under p.mu.
+  bool AcceptsAnswer(Job::Pending& p, const rtps::SampleIdentity& related, const std::string& result_json) {
+    if (related != rtps::SampleIdentity::unknown() && related == p.request) {
+      answers_by_identity.fetch_add(1, std::memory_order_relaxed);
+      return true;
+    }
+    const std::string answer = AnswerJobHash(result_json);
+    if (answer.empty()) {
+      answers_without_hash.fetch_add(1, std::memory_order_relaxed);
+      return true;
+    }
+    if (!p.job_hash) p.job_hash = ExpectedJobHash(p.job_json);
+    if (p.job_hash->empty() || *p.job_hash == answer) {
+      answers_by_hash.fetch_add(1, std::memory_order_relaxed);
+      return true;
+    }
+    answers_refused.fetch_add(1, std::memory_order_relaxed);
+    return false;
   }
 
   void OnStatuses() {
@@ -533,6 +572,79 @@ struct KindSax : nlohmann::json_sax<nlohmann::json> {
 
 }  // namespace
 
+namespace {
+
+// The top-level "job_hash" string of a result document (the engine's envelope), "" when it
+// has none or the text is not a JSON object. Stops at the key: the engine writes its keys
+// sorted, so it comes before the result itself.
+struct JobHashSax : nlohmann::json_sax<nlohmann::json> {
+  int depth = 0;
+  bool at_hash = false, found = false;
+  std::string hash;
+  bool Value(const string_t* s) {
+    if (depth == 1 && at_hash) {
+      if (s != nullptr) hash = *s;
+      found = true;
+      return false;  // done
+    }
+    return true;
+  }
+  bool null() override { return Value(nullptr); }
+  bool boolean(bool) override { return Value(nullptr); }
+  bool number_integer(number_integer_t) override { return Value(nullptr); }
+  bool number_unsigned(number_unsigned_t) override { return Value(nullptr); }
+  bool number_float(number_float_t, const string_t&) override { return Value(nullptr); }
+  bool string(string_t& s) override { return Value(&s); }
+  bool binary(binary_t&) override { return Value(nullptr); }
+  bool start_object(std::size_t) override {
+    if (!Value(nullptr)) return false;
+    ++depth;
+    return true;
+  }
+  bool key(string_t& k) override {
+    if (depth == 1) at_hash = k == "job_hash";
+    return true;
+  }
+  bool end_object() override {
+    --depth;
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    if (depth == 0) return false;  // not an object
+    if (!Value(nullptr)) return false;
+    ++depth;
+    return true;
+  }
+  bool end_array() override {
+    --depth;
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
+};
+
+}  // namespace
+
+std::string AnswerJobHash(const std::string& result_json) {
+  JobHashSax sax;
+  nlohmann::json::sax_parse(result_json, &sax, nlohmann::json::input_format_t::json, /*strict=*/false);
+  return sax.found ? sax.hash : std::string();
+}
+
+std::string ExpectedJobHash(const std::string& job_json) {
+  const nlohmann::json job = nlohmann::json::parse(job_json, nullptr, /*allow_exceptions=*/false);
+  if (!job.is_object()) return std::string();
+  try {
+    return modeshaper::JobHash(job);
+  } catch (const std::exception&) {  // e.g. invalid UTF-8 in a string: the engine fails too
+    return std::string();
+  }
+}
+
+AnswerChecks Client::answer_checks() const {
+  return {impl_->answers_by_identity.load(), impl_->answers_by_hash.load(), impl_->answers_without_hash.load(),
+          impl_->answers_refused.load()};
+}
+
 std::string TopLevelKind(const std::string& job_json) {
   KindSax sax;
   const bool ok = nlohmann::json::sax_parse(job_json, &sax, nlohmann::json::input_format_t::json, /*strict=*/true);
@@ -545,6 +657,7 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
   job.id_ = options.job_id.value_or(NewJobId());
   job.pending_ = std::make_shared<Job::Pending>();
   job.pending_->progress = options.progress;
+  job.pending_->job_json = job_json;
   job.future_ = job.pending_->promise.get_future().share();
   auto fail = [&](const std::string& code, const std::string& path, const std::string& msg) {
     job.pending_->done = true;
@@ -599,11 +712,17 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
   req.deadline_s(options.deadline_s);
   // The request goes out first; answered instances are released after it (off the
   // request's path), or before a second attempt when the writer's instance limit was reached.
-  bool written = impl_->request_writer->write(&req);
+  rtps::WriteParams params;
+  bool written = impl_->request_writer->write(&req, params);
   impl_->ReleaseAnswered();
   if (!written) {
     impl_->ReleaseAnswered(/*all=*/true);
-    written = impl_->request_writer->write(&req);
+    params = rtps::WriteParams();
+    written = impl_->request_writer->write(&req, params);
+  }
+  if (written) {
+    std::lock_guard<std::mutex> lock(job.pending_->mu);
+    job.pending_->request = params.sample_identity();
   }
   if (!written) {
     std::lock_guard<std::mutex> lock(impl_->mu);

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "modeshaper/error.h"
+#include "modeshaper/job_hash.h"
 #include "modeshaper/io/reader.h"
 
 namespace modeshaper {
@@ -61,8 +62,7 @@ struct JobKind {
 const std::vector<JobKind>& JobKinds();
 const JobKind* FindJobKind(std::string_view name);
 
-// SHA-256 of the canonical (sorted-key) text of kind + spec + options seed.
-std::string JobHash(const Json& job);
+// JobHash (SHA-256 of the canonical text of kind + spec + options) is in job_hash.h.
 
 // Runs a job and never throws: failures come back as {"status":"error","error":{...}}.
 Json RunJob(const Json& job, const JobContext::ProgressFn& progress = {},

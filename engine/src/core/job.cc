@@ -1,7 +1,5 @@
 #include "modeshaper/job.h"
 
-#include <openssl/evp.h>
-
 #include <cmath>
 #include <sstream>
 #include <iomanip>
@@ -49,19 +47,6 @@ const JobKind* FindJobKind(std::string_view name) {
   for (const auto& k : JobKinds())
     if (k.name == name) return &k;
   return nullptr;
-}
-
-std::string JobHash(const Json& job) {
-  Json canonical = {{"kind", job.value("kind", Json())},
-                    {"spec", job.value("spec", Json())},
-                    {"options", job.value("options", Json::object())}};
-  std::string text = canonical.dump();
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_Digest(text.data(), text.size(), digest, &len, EVP_sha256(), nullptr);
-  std::ostringstream out;
-  for (unsigned int i = 0; i < len; ++i) out << std::hex << std::setw(2) << std::setfill('0') << int(digest[i]);
-  return "sha256:" + out.str();
 }
 
 Json ErrorJson(const Error& error) {

@@ -28,6 +28,19 @@ JobId NewJobId();
 // The top-level "kind" of a job document, "" if the text is not a JSON object with a string
 // kind (what Submit sends as the request's kind).
 std::string TopLevelKind(const std::string& job_json);
+// The engine's "job_hash" at the top of a result document, "" when there is none.
+std::string AnswerJobHash(const std::string& result_json);
+// The job_hash the engine gives this job text ("" when the text is not a JSON object, or
+// cannot be hashed: the engine then has no hash either).
+std::string ExpectedJobHash(const std::string& job_json);
+
+// How a client took its answers: by the request's sample identity, by the job hash (answers
+// to another request with this id: a retry, a republish after a server restart), without a
+// hash (the server's own answers: conflict, busy, rejections), and refused (an answer to an
+// earlier, different job under the same id).
+struct AnswerChecks {
+  std::uint64_t by_identity = 0, by_hash = 0, without_hash = 0, refused = 0;
+};
 
 enum class JobState { kUnset, kQueued, kRunning, kSucceeded, kFailed, kCancelled, kTimedOut, kRejected };
 const char* ToString(JobState s);
@@ -128,6 +141,7 @@ class Client {
   Client& operator=(const Client&) = delete;
 
   const std::string& client_id() const;
+  AnswerChecks answer_checks() const;
 
   // Live servers (liveliness not lost), sorted by id.
   std::vector<ServerInfo> Servers() const;
