@@ -2,6 +2,7 @@
 loopback, and always cleans up (kills what it started, removes shared-memory segments)."""
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -58,6 +59,23 @@ class Env:
         p = subprocess.Popen(args, env=self.vars, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
         self.procs.append(p)
         return p
+
+    def finish(self, p, timeout):
+        """(stdout, stderr) of a spawned process. One that has not exited after `timeout` s
+        fails the test with what it printed, after its threads' stacks are written to the
+        test's directory (gdb, when installed: a hang is then diagnosable afterwards)."""
+        try:
+            return p.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            stacks = self.path(f"stacks-{p.pid}.txt")
+            if shutil.which("gdb"):
+                with open(stacks, "w") as f:
+                    subprocess.run(["gdb", "-batch", "-p", str(p.pid), "-ex", "thread apply all bt"],
+                                   stdout=f, stderr=subprocess.STDOUT, timeout=60)
+            p.kill()
+            out, err = p.communicate(timeout=10)
+            raise AssertionError(f"{' '.join(p.args)} did not exit within {timeout} s (stacks: {stacks})\n"
+                                 f"stdout: {out[-2000:]}\nstderr: {err[-2000:]}")
 
     def cli(self, *args, timeout=60, input=None):
         r = subprocess.run([CLI, *args], env=self.vars, capture_output=True, text=True, timeout=timeout, input=input)

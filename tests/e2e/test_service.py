@@ -116,7 +116,7 @@ def test_two_concurrent_clients_each_get_their_own_result(env):
     env.server("s1", workers=2)
     jobs = [env.write(f"job{i}.json", small_job(0.001 * (i + 1))) for i in range(2)]
     procs = [env.spawn([CLI, "submit", j, "--compact"]) for j in jobs]
-    outs = [p.communicate(timeout=60) for p in procs]
+    outs = [env.finish(p, 60) for p in procs]
     for p, (out, err), j in zip(procs, outs, jobs):
         assert p.returncode == 0, (p.returncode, out[:400], err)
         local = json.loads(env.cli("run", j, "--compact").stdout)
@@ -144,7 +144,7 @@ def test_every_invalid_request_gets_a_typed_error_and_others_still_run(env):
         assert doc["status"] == "error" and error_of(doc) == want, (name, doc)
     rc, doc, err = submit(env, good, "--target", "nosuch", "--wait", "1")
     assert rc == 1 and error_of(doc) == ("unknown_target", "/target"), (rc, doc, err)
-    out, err = valid.communicate(timeout=60)
+    out, err = env.finish(valid, 60)
     assert valid.returncode == 0 and json.loads(out)["status"] == "ok", err
     assert metric(srv.http, 'modeshaperd_rejected_total{code="too_large"}') == 1
     assert metric(srv.http, 'modeshaperd_rejected_total{code="invalid_json"}') == 1
@@ -273,7 +273,7 @@ def test_cancel_of_a_running_job(env):
     started = time.time()
     r = env.cli("cancel", job_id, "--wait", "10")
     assert r.returncode == 0 and "cancel delivered" in r.stdout, (r.returncode, r.stdout, r.stderr)
-    out, err = p.communicate(timeout=30)
+    out, err = env.finish(p, 30)
     assert p.returncode == 1, (p.returncode, out[:400], err)
     assert error_of(json.loads(out))[0] == "cancelled"
     # Interrupted, not run to the end (which would take minutes).
@@ -293,7 +293,7 @@ def test_server_restart_mid_queue_loses_no_job(env):
     time.sleep(1)
     env.server("s1", store=store, workers=2)
     for c in clients:
-        out, err = c.communicate(timeout=120)
+        out, err = env.finish(c, 120)
         assert c.returncode == 0, err
         assert json.loads(out)["status"] == "ok"
 
@@ -337,7 +337,7 @@ def test_a_full_queue_answers_busy(env):
     srv = env.server("s1", workers=1, queue_capacity=1)
     paths = [env.write(f"b{i}.json", long_job(20 + i, states=4)) for i in range(4)]
     procs = [env.spawn([CLI, "submit", p, "--compact", "--target", "s1"]) for p in paths]
-    outs = [json.loads(p.communicate(timeout=60)[0]) for p in procs]
+    outs = [json.loads(env.finish(p, 60)[0]) for p in procs]
     busy = [o for o in outs if o.get("status") == "error" and o["error"]["code"] == "busy"]
     ok = [o for o in outs if o.get("status") == "ok"]
     assert len(busy) >= 1 and len(ok) >= 1 and len(busy) + len(ok) == 4, outs
