@@ -527,7 +527,10 @@ int main(int argc, char** argv) {
   std::string first_error;
   modeshaper::sdk::SubmitOptions so;
   so.target = server;
-  auto start = [&](std::size_t) { outstanding.emplace_back(client.Submit(job, so), Clock::now()); };
+  auto start = [&](std::size_t) {
+    const auto t = Clock::now();  // before Submit: its request write is part of the round trip
+    outstanding.emplace_back(client.Submit(job, so), t);
+  };
   auto wait_done = [&](std::size_t n) {
     while (done < n && !outstanding.empty()) {
       auto& [j, t] = outstanding.front();
