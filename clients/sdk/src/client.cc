@@ -524,17 +524,24 @@ bool Client::WaitForServers(std::size_t count, std::chrono::milliseconds timeout
 
 namespace {
 
-// The top-level "kind" string of a job document, "" when the text is not a JSON object or its
-// kind is not a string (the server then answers with its typed error). One SAX pass that
-// builds nothing (a DOM parse of the whole job was ~5 % of a small job's client CPU); as the
-// DOM parse did, the whole text must be valid JSON, and a repeated key counts by its last value.
-struct KindSax : nlohmann::json_sax<nlohmann::json> {
+// One SAX pass that builds nothing and reads the string value of one top-level key of a JSON
+// object ("" when that value is not a string; `found` says whether the key was there).
+// `stop_at_value`: stop at the key's first value (the rest of the text is not read); else the
+// whole text must be valid JSON and a repeated key counts by its last value, as a DOM parse.
+struct TopLevelStringSax : nlohmann::json_sax<nlohmann::json> {
+  TopLevelStringSax(std::string key, bool stop_at_value) : wanted(std::move(key)), stop(stop_at_value) {}
+  const std::string wanted;
+  const bool stop;
   int depth = 0;
-  bool top_object = false, at_kind = false;
-  std::string kind;
+  bool top_object = false, at_key = false, found = false;
+  std::string value;
   bool Value(const string_t* s) {
-    if (depth == 1 && at_kind) kind = s != nullptr ? *s : std::string();
-    if (depth == 1) at_kind = false;
+    if (depth == 1 && at_key) {
+      value = s != nullptr ? *s : std::string();
+      found = true;
+      if (stop) return false;
+    }
+    if (depth == 1) at_key = false;
     return true;
   }
   bool null() override { return Value(nullptr); }
@@ -546,63 +553,12 @@ struct KindSax : nlohmann::json_sax<nlohmann::json> {
   bool binary(binary_t&) override { return Value(nullptr); }
   bool start_object(std::size_t) override {
     if (depth == 0) top_object = true;
-    Value(nullptr);  // a nested value under "kind" is not a string
+    if (!Value(nullptr)) return false;  // a nested value under the key is not a string
     ++depth;
     return true;
   }
   bool key(string_t& k) override {
-    if (depth == 1) at_kind = k == "kind";
-    return true;
-  }
-  bool end_object() override {
-    --depth;
-    return true;
-  }
-  bool start_array(std::size_t) override {
-    Value(nullptr);
-    ++depth;
-    return true;
-  }
-  bool end_array() override {
-    --depth;
-    return true;
-  }
-  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
-};
-
-}  // namespace
-
-namespace {
-
-// The top-level "job_hash" string of a result document (the engine's envelope), "" when it
-// has none or the text is not a JSON object. Stops at the key: the engine writes its keys
-// sorted, so it comes before the result itself.
-struct JobHashSax : nlohmann::json_sax<nlohmann::json> {
-  int depth = 0;
-  bool at_hash = false, found = false;
-  std::string hash;
-  bool Value(const string_t* s) {
-    if (depth == 1 && at_hash) {
-      if (s != nullptr) hash = *s;
-      found = true;
-      return false;  // done
-    }
-    return true;
-  }
-  bool null() override { return Value(nullptr); }
-  bool boolean(bool) override { return Value(nullptr); }
-  bool number_integer(number_integer_t) override { return Value(nullptr); }
-  bool number_unsigned(number_unsigned_t) override { return Value(nullptr); }
-  bool number_float(number_float_t, const string_t&) override { return Value(nullptr); }
-  bool string(string_t& s) override { return Value(&s); }
-  bool binary(binary_t&) override { return Value(nullptr); }
-  bool start_object(std::size_t) override {
-    if (!Value(nullptr)) return false;
-    ++depth;
-    return true;
-  }
-  bool key(string_t& k) override {
-    if (depth == 1) at_hash = k == "job_hash";
+    if (depth == 1) at_key = k == wanted;
     return true;
   }
   bool end_object() override {
@@ -624,10 +580,11 @@ struct JobHashSax : nlohmann::json_sax<nlohmann::json> {
 
 }  // namespace
 
+// The engine writes its keys sorted: "job_hash" comes before the result itself.
 std::string AnswerJobHash(const std::string& result_json) {
-  JobHashSax sax;
+  TopLevelStringSax sax("job_hash", /*stop_at_value=*/true);
   nlohmann::json::sax_parse(result_json, &sax, nlohmann::json::input_format_t::json, /*strict=*/false);
-  return sax.found ? sax.hash : std::string();
+  return sax.top_object && sax.found ? sax.value : std::string();
 }
 
 std::string ExpectedJobHash(const std::string& job_json) {
@@ -646,9 +603,10 @@ AnswerChecks Client::answer_checks() const {
 }
 
 std::string TopLevelKind(const std::string& job_json) {
-  KindSax sax;
+  // A DOM parse of the whole job was ~5 % of a small job's client CPU.
+  TopLevelStringSax sax("kind", /*stop_at_value=*/false);
   const bool ok = nlohmann::json::sax_parse(job_json, &sax, nlohmann::json::input_format_t::json, /*strict=*/true);
-  return ok && sax.top_object ? sax.kind : std::string();
+  return ok && sax.top_object ? sax.value : std::string();
 }
 
 Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
