@@ -830,11 +830,15 @@ pub async fn run(cfg: Config) -> Result<(), String> {
     let http_task = http.map(|l| tokio::spawn(crate::http::serve(l, shared.clone())));
     {
         // From here on requests and cancels are handled on the listener threads as they
-        // arrive (those that came during the start first, in order).
-        let shared = shared.clone();
-        inlet.open(Box::new(move |event| match event {
-            Inbound::Request(req) => admit(&shared, req),
-            Inbound::Cancel { job_id, client_id } => cancel(&shared, job_id, &client_id),
+        // arrive (those that came during the start first, in order). Weak: the bus (in
+        // Shared) holds the inlet, which must not hold Shared in turn.
+        let shared = Arc::downgrade(&shared);
+        inlet.open(Box::new(move |event| {
+            let Some(shared) = shared.upgrade() else { return };
+            match event {
+                Inbound::Request(req) => admit(&shared, req),
+                Inbound::Cancel { job_id, client_id } => cancel(&shared, job_id, &client_id),
+            }
         }));
     }
     shutdown_signal().await;
