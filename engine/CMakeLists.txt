@@ -22,7 +22,7 @@ target_include_directories(modeshaper
   PRIVATE src)
 target_link_libraries(modeshaper
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE modeshaper_job_hash OpenSSL::Crypto PkgConfig::IPOPT NLopt::nlopt modeshaper::suitesparse
+  PRIVATE modeshaper_job_hash PkgConfig::IPOPT NLopt::nlopt modeshaper::suitesparse
     $<BUILD_INTERFACE:modeshaper_warnings>)
 set_target_properties(modeshaper PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 

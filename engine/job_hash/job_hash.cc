@@ -2,8 +2,8 @@
 
 #include <openssl/evp.h>
 
-#include <memory>
 #include <stdexcept>
+#include <string>
 
 namespace modeshaper {
 

@@ -615,6 +615,7 @@ Job Client::Submit(const std::string& job_json, const SubmitOptions& options) {
   job.id_ = options.job_id.value_or(NewJobId());
   job.pending_ = std::make_shared<Job::Pending>();
   job.pending_->progress = options.progress;
+  // Before the write: an answer can arrive before write() returns, and its check needs the text.
   job.pending_->job_json = job_json;
   job.future_ = job.pending_->promise.get_future().share();
   auto fail = [&](const std::string& code, const std::string& path, const std::string& msg) {

@@ -1,8 +1,6 @@
 #include "modeshaper/job.h"
 
 #include <cmath>
-#include <sstream>
-#include <iomanip>
 
 #include "core/kinds.h"
 #include "modeshaper/version.h"

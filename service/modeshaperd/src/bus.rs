@@ -1,11 +1,11 @@
 //! The server's DDS endpoints: a safe wrapper over the C++ Fast DDS shim
 //! (`service/bus/include/modeshaper/bus/server_bus.h`).
 //!
-//! Requests and cancels arrive on Fast DDS listener threads and are forwarded, copied, into a
-//! channel; statuses, results and server info are published from any thread.
+//! Requests and cancels arrive on Fast DDS listener threads and are handed, copied, to the
+//! server's `Sink` on those threads; statuses, results and server info are published from any
+//! thread.
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::ptr::NonNull;
-
 
 use crate::job::JobId;
 

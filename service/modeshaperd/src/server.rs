@@ -522,7 +522,6 @@ fn finish(
             if crate::store::lone_reply() && queue.is_empty() && !s.publish.busy.load(SeqCst) {
                 drop(queue);
                 publish_committed(&s, c);
-                s.info_dirty.store(true, Relaxed);
                 return;
             }
             queue.push_back(c);
@@ -541,6 +540,7 @@ fn publish_committed(shared: &Shared, c: Committed) {
     }
     shared.metrics.finished(c.reply.state);
     shared.metrics.observe_latency(c.arrived.elapsed().as_secs_f64());
+    shared.info_dirty.store(true, Relaxed);
 }
 
 fn publisher_loop(shared: Arc<Shared>) {
@@ -557,7 +557,6 @@ fn publisher_loop(shared: Arc<Shared>) {
             publish_committed(&shared, c);
         }
         shared.publish.busy.store(false, SeqCst);
-        shared.info_dirty.store(true, Relaxed);
     }
 }
 

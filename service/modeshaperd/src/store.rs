@@ -686,6 +686,11 @@ mod tests {
         JobId(id)
     }
 
+    /// `new_job` under a numbered id (more than 255 jobs).
+    fn numbered_job(n: u32, hash: &str) -> NewJob {
+        NewJob { job_id: numbered(n), ..new_job(0, hash) }
+    }
+
     /// The prune itself, on a connection of its own: by count (finished rows with more than
     /// `jobs` admissions after them), by age (finished_at before now - seconds), never an open
     /// row, at most the `scan` oldest rows per call.
@@ -695,7 +700,7 @@ mod tests {
         let conn = Connection::open(dir.path().join("s.db")).unwrap();
         conn.execute_batch(SCHEMA).unwrap();
         for n in 0..100u32 {
-            let job = NewJob { job_id: numbered(n), spec_hash: "h".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+            let job = numbered_job(n, "h");
             assert!(matches!(admit(&conn, &job, true).unwrap(), Admission::Inserted));
             if n % 10 != 3 {
                 record(&conn, &numbered(n), &reply()).unwrap(); // 3, 13, ..., 93 stay queued
@@ -736,10 +741,10 @@ mod tests {
         let pruned = Arc::new(AtomicU64::new(0));
         let retention = StoreRetention { jobs: 20, seconds: 0.0 };
         let (store, _) = Store::open(&path, 10, false, std::time::Duration::ZERO, retention, pruned.clone()).unwrap();
-        let open_job = NewJob { job_id: numbered(1_000_000), spec_hash: "h".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+        let open_job = numbered_job(1_000_000, "h");
         assert!(matches!(store.admit(open_job, true).await.unwrap(), Admission::Inserted));
         for n in 0..200u32 {
-            let job = NewJob { job_id: numbered(n), spec_hash: "h".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+            let job = numbered_job(n, "h");
             assert!(matches!(store.admit(job, true).await.unwrap(), Admission::Inserted));
             let s = store.clone();
             tokio::task::spawn_blocking(move || s.finish_blocking(numbered(n), reply())).await.unwrap().unwrap();
@@ -754,7 +759,7 @@ mod tests {
         assert!(store.get(numbered(179)).await.unwrap().is_none());
         assert!(store.get(numbered(180)).await.unwrap().is_some());
         assert!(store.get(numbered(1_000_000)).await.unwrap().is_some(), "an open job is never pruned");
-        let again = NewJob { job_id: numbered(0), spec_hash: "other".into(), client_id: "c".into(), kind: "k".into(), job_json: "{}".into(), deadline_s: 0.0 };
+        let again = numbered_job(0, "other");
         assert!(matches!(store.admit(again, true).await.unwrap(), Admission::Inserted), "a pruned id is new again");
     }
 
