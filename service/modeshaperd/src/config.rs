@@ -71,8 +71,8 @@ pub struct Flags {
     /// they sleep, microseconds: less latency per job at a little CPU (0: sleep at once)
     #[arg(long, env = "MODESHAPERD_IDLE_SPIN_US")]
     pub idle_spin_us: Option<u64>,
-    /// finished jobs kept on the bus at least (answers per writer generation; late joiners
-    /// read them from there, older ones are answered from the store on resubmission)
+    /// finished jobs kept on the bus at least (in writer generations of up to 2 000; late
+    /// joiners read them from there, older ones are answered from the store on resubmission)
     #[arg(long, env = "MODESHAPERD_BUS_RETENTION_JOBS")]
     pub bus_retention_jobs: Option<u64>,
     /// longest a finished job stays on the bus, seconds (the count may release it sooner)
@@ -157,9 +157,9 @@ pub const DEFAULT_HTTP: &str = "127.0.0.1:9464";
 pub const DEFAULT_SHUTDOWN_GRACE_S: f64 = 10.0;
 pub const DEFAULT_REPUBLISH_LIMIT: u64 = 10_000;
 pub const DEFAULT_STATUS_DELAY_MS: f64 = 5.0;
-/// Answers per writer generation (the bus keeps at least this many, up to about twice that;
-/// `retention`). Well below the state profiles' max_instances (200 000 per writer) minus the
-/// jobs in flight; at 5 000 jobs/s a generation lasts 2 s.
+/// The bus retention window in answers (the bus keeps at least this many, in generations of
+/// `retention::generation_size`; `retention`). A generation stays well below the state
+/// profiles' max_instances (200 000 per writer) minus the jobs in flight.
 pub const DEFAULT_BUS_RETENTION_JOBS: u64 = 10_000;
 pub const MAX_BUS_RETENTION_JOBS: u64 = 150_000;
 pub const DEFAULT_BUS_RETENTION_S: f64 = 3600.0;

@@ -784,7 +784,8 @@ pub async fn run(cfg: Config) -> Result<(), String> {
         None => None,
     };
     let kinds = engine_kinds();
-    let retention = Retention::new(cfg.bus_retention_jobs as usize, Duration::from_secs_f64(cfg.bus_retention_s), retention::HOLD);
+    let window = cfg.bus_retention_jobs as usize;
+    let retention = Retention::new(window, retention::generation_size(window), Duration::from_secs_f64(cfg.bus_retention_s), retention::HOLD);
     let shared = Arc::new(Shared {
         kinds_csv: kinds.join(","),
         kinds: kinds.into_iter().collect(),
