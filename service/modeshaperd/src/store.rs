@@ -443,9 +443,14 @@ impl Store {
         let conn = Connection::open(path).map_err(err)?;
         conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
         conn.pragma_update(None, "synchronous", if full_sync { "FULL" } else { "NORMAL" }).map_err(err)?;
-        // 64 MiB of page cache (SQLite's default is 2 MiB): the job-id index of a store with a
-        // million jobs stays in memory; admissions and lookups are random in it.
-        conn.pragma_update(None, "cache_size", -65536i64).map_err(err)?;
+        // 8 MiB of page cache (SQLite's default is 2 MiB). Not more: while the file is under
+        // 1 GiB, a B-tree balance renumbers pages through the page after the lock-byte page
+        // (262 145 at 4 KiB pages), and the next commit's cache truncation then walks the whole
+        // cache. At 64 MiB that walk was 6 % of the server's CPU per job (docs/benchmarks.md,
+        // "The job store's page cache"); the store alone, 200 000 jobs: 92-95 µs CPU per job
+        // at 64 MiB, 78 at 16, 68-69 at 8, 64 at 2. Admissions miss the cache more often in
+        // a large store, but a miss is a pread from the OS cache.
+        conn.pragma_update(None, "cache_size", -8192i64).map_err(err)?;
         conn.busy_timeout(std::time::Duration::from_secs(5)).map_err(err)?;
         if let Some(rows) = migrate(&conn).map_err(err)? {
             tracing::info!(rows, store = %path.display(), "job store converted to the rowid schema");
