@@ -10,6 +10,7 @@
 #include <fastdds/dds/topic/IContentFilter.hpp>
 #include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 
 #include "modeshaper_busTypeObject.h"
 
@@ -21,6 +22,7 @@ bool LoadProfiles(const std::string& path, std::string* why) {
   static bool loaded = false;
   std::lock_guard<std::mutex> lock(mu);
   if (loaded) return true;
+  if (!ApplyDdsLogLevel(std::getenv(kDdsLogEnv), why)) return false;
   // The TypeObjects let Fast DDS evaluate content filters on our types' fields.
   registermodeshaper_busTypes();
   std::string file = path;
@@ -41,6 +43,24 @@ bool LoadProfiles(const std::string& path, std::string* why) {
     return false;
   }
   loaded = true;
+  return true;
+}
+
+bool ApplyDdsLogLevel(const char* level, std::string* why) {
+  if (level == nullptr || *level == '\0') return true;
+  const std::string v = level;
+  fdds::Log::Kind kind;
+  if (v == "error") {
+    kind = fdds::Log::Kind::Error;
+  } else if (v == "warning") {
+    kind = fdds::Log::Kind::Warning;
+  } else if (v == "info") {
+    kind = fdds::Log::Kind::Info;
+  } else {
+    *why = std::string(kDdsLogEnv) + " must be error, warning or info, not '" + v + "'";
+    return false;
+  }
+  fdds::Log::SetVerbosity(kind);
   return true;
 }
 

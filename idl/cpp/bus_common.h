@@ -35,14 +35,22 @@ inline constexpr const char* kPlantCommandReaderProfile = "modeshaper.plant_comm
 
 // Environment variable naming a profiles file for every modeshaper process.
 inline constexpr const char* kProfilesEnv = "MODESHAPER_DDS_PROFILES";
+// Fast DDS' own log verbosity: error (its default), warning or info. Warnings include the
+// shared-memory transport's port health checks and port regenerations after a peer died.
+inline constexpr const char* kDdsLogEnv = "MODESHAPER_DDS_LOG";
 // Environment variable overriding the DDS domain id (default 0).
 inline constexpr const char* kDomainEnv = "MODESHAPER_DDS_DOMAIN";
 
 const char* EmbeddedProfilesXml();
 
 // Loads `path` (or $MODESHAPER_DDS_PROFILES when path is empty, else the embedded profiles)
-// once per process. Returns false and fills *why when the file cannot be loaded.
+// once per process, and applies $MODESHAPER_DDS_LOG. Returns false and fills *why when the
+// file cannot be loaded or the log level is not one of those below.
 bool LoadProfiles(const std::string& path, std::string* why);
+
+// Sets Fast DDS' log verbosity from `level` ("error", "warning" or "info"; null or empty:
+// left as it is). False and *why naming MODESHAPER_DDS_LOG on any other value.
+bool ApplyDdsLogLevel(const char* level, std::string* why);
 
 // The domain id from $MODESHAPER_DDS_DOMAIN when `domain` < 0, else `domain`.
 int ResolveDomain(int domain);

@@ -3,6 +3,7 @@
 // in both byte orders' worth of string lengths and with the payloads a writer really produces.
 #include <string>
 
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
 
@@ -65,6 +66,30 @@ TEST(ClientIdFilter, LetsKeyOnlyUnregisterSamplesThrough) {
   for (int i = 4; i < 20; ++i) key_only[i] = static_cast<unsigned char>(0x40 + i);
   EXPECT_TRUE(ClientIdMatches(key_only, sizeof key_only, "c"));
   EXPECT_TRUE(ClientIdMatches(key_only, sizeof key_only, ""));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(DdsLogLevel, TakesTheThreeLevelsAndNamesTheVariableOtherwise) {
+  namespace fdds = eprosima::fastdds::dds;
+  std::string why;
+  EXPECT_TRUE(modeshaper::bus::ApplyDdsLogLevel(nullptr, &why));
+  EXPECT_TRUE(modeshaper::bus::ApplyDdsLogLevel("", &why));
+  EXPECT_TRUE(modeshaper::bus::ApplyDdsLogLevel("warning", &why));
+  EXPECT_EQ(fdds::Log::GetVerbosity(), fdds::Log::Kind::Warning);
+  EXPECT_TRUE(modeshaper::bus::ApplyDdsLogLevel("info", &why));
+  EXPECT_EQ(fdds::Log::GetVerbosity(), fdds::Log::Kind::Info);
+  for (const char* bad : {"Warning", "warn", "debug", "error "}) {
+    why.clear();
+    EXPECT_FALSE(modeshaper::bus::ApplyDdsLogLevel(bad, &why)) << bad;
+    EXPECT_NE(why.find("MODESHAPER_DDS_LOG"), std::string::npos) << why;
+    EXPECT_NE(why.find(std::string("'") + bad + "'"), std::string::npos) << why;
+    EXPECT_EQ(fdds::Log::GetVerbosity(), fdds::Log::Kind::Info) << "a bad value changes nothing";
+  }
+  EXPECT_TRUE(modeshaper::bus::ApplyDdsLogLevel("error", &why));
+  EXPECT_EQ(fdds::Log::GetVerbosity(), fdds::Log::Kind::Error);
 }
 
 }  // namespace

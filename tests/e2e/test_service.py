@@ -465,6 +465,13 @@ def test_check_config_validates_without_starting(env):
     bad = env.write("bad.toml", "bus_retention_s = 0.5\n")
     r = subprocess.run([SERVER, "--check-config", "--config", bad], capture_output=True, text=True, env=env.vars, timeout=30)
     assert r.returncode == 2 and "bus_retention_s = 0.5" in r.stderr, (r.returncode, r.stderr)
+    # Fast DDS' log level is read where the bus starts: a bad one stops the server and the CLI
+    # with the variable named, before anything joins the domain.
+    bad_log = {**env.vars, "MODESHAPER_DDS_LOG": "verbose"}
+    r = subprocess.run([SERVER, "--store", store, "--http", "off"], capture_output=True, text=True, env=bad_log, timeout=30)
+    assert r.returncode == 2 and "MODESHAPER_DDS_LOG must be error, warning or info, not 'verbose'" in r.stderr, (r.returncode, r.stderr)
+    r = subprocess.run([CLI, "servers", "--wait", "0.2"], capture_output=True, text=True, env=bad_log, timeout=30)
+    assert r.returncode != 0 and "MODESHAPER_DDS_LOG" in r.stderr, (r.returncode, r.stderr)
 
 
 def test_deployment_files_are_valid(env):
