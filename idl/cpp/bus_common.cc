@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <random>
 
@@ -11,6 +12,7 @@
 #include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 
 #include "modeshaper_busTypeObject.h"
 
@@ -60,6 +62,12 @@ bool ApplyDdsLogLevel(const char* level, std::string* why) {
     *why = std::string(kDdsLogEnv) + " must be error, warning or info, not '" + v + "'";
     return false;
   }
+  // Every message to stderr: Fast DDS' default consumer writes those less severe than an
+  // error to stdout, which carries the CLI's JSON.
+  auto consumer = std::make_unique<fdds::StdoutErrConsumer>();
+  consumer->stderr_threshold(fdds::Log::Kind::Info);
+  fdds::Log::ClearConsumers();
+  fdds::Log::RegisterConsumer(std::move(consumer));
   fdds::Log::SetVerbosity(kind);
   return true;
 }

@@ -92,4 +92,20 @@ TEST(DdsLogLevel, TakesTheThreeLevelsAndNamesTheVariableOtherwise) {
   EXPECT_EQ(fdds::Log::GetVerbosity(), fdds::Log::Kind::Error);
 }
 
+TEST(DdsLogLevel, WarningsGoToStderrNotStdout) {
+  // stdout carries the CLI's JSON; Fast DDS' default consumer would print warnings there.
+  namespace fdds = eprosima::fastdds::dds;
+  std::string why;
+  ASSERT_TRUE(modeshaper::bus::ApplyDdsLogLevel("warning", &why));
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  EPROSIMA_LOG_WARNING(MODESHAPER_TEST, "a warning for the log test");
+  fdds::Log::Flush();
+  const std::string out = testing::internal::GetCapturedStdout();
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(out.find("a warning for the log test"), std::string::npos) << out;
+  EXPECT_NE(err.find("a warning for the log test"), std::string::npos) << err;
+  ASSERT_TRUE(modeshaper::bus::ApplyDdsLogLevel("error", &why));
+}
+
 }  // namespace
