@@ -24,7 +24,7 @@
 //! `generation_size`): each acknowledged unregister still costs Fast DDS a linear search of
 //! the retired writer's history, past every kept sample not released yet, so releasing a
 //! generation of G answers costs O(G²). With the window as one generation (10 000 answers)
-//! that was 15 % of the server's CPU per job at full load (docs/benchmarks.md, "service").
+//! that was ≈ 12 % of the server's CPU per job at full load (docs/benchmarks.md, "service").
 //!
 //! The bus therefore keeps at least the newest `max_jobs` answers (up to `max_jobs` plus one
 //! generation, and those being released). Older jobs are answered from the job store when
