@@ -71,8 +71,9 @@ pub struct Flags {
     /// they sleep, microseconds: less latency per job at a little CPU (0: sleep at once)
     #[arg(long, env = "MODESHAPERD_IDLE_SPIN_US")]
     pub idle_spin_us: Option<u64>,
-    /// finished jobs kept on the bus at least (in writer generations of up to 2 000; late
-    /// joiners read them from there, older ones are answered from the store on resubmission)
+    /// finished jobs kept on the bus at least (in writer generations of 2 000, or an eighth of
+    /// a larger window; late joiners read them from there, older ones are answered from the
+    /// store on resubmission)
     #[arg(long, env = "MODESHAPERD_BUS_RETENTION_JOBS")]
     pub bus_retention_jobs: Option<u64>,
     /// longest a finished job stays on the bus, seconds (the count may release it sooner)

@@ -48,6 +48,11 @@ pub fn generation_size(max_jobs: usize) -> usize {
     GENERATION_JOBS.max(max_jobs.div_ceil(MAX_RETIRED)).min(max_jobs)
 }
 
+/// Jobs of a retired generation unregistered per retention tick at least and at most (see
+/// `Retention::release_pace`).
+pub const RELEASE_MIN: usize = 4;
+pub const RELEASE_BATCH: usize = 256;
+
 /// Answers per writer generation (see the module doc: the O(G²) release).
 pub const GENERATION_JOBS: usize = 2_000;
 /// Retired generations serving a full window at most (beyond `GENERATION_JOBS` × this, the
@@ -117,10 +122,17 @@ impl Retention {
 
     /// Answers noted since the previous call (the caller releases old jobs at that pace, so
     /// that the unregisters never arrive at clients in bursts).
-    pub fn take_noted(&mut self) -> u64 {
+    fn take_noted(&mut self) -> u64 {
         let n = self.noted - self.taken;
         self.taken = self.noted;
         n
+    }
+
+    /// How many jobs to release this tick: twice the answers noted since the last call,
+    /// within RELEASE_MIN..=RELEASE_BATCH. Twice the answer rate: a retired generation must be
+    /// gone (released, then held) before the next one is due, or they pile up.
+    pub fn release_pace(&mut self) -> usize {
+        (2 * self.take_noted() as usize).clamp(RELEASE_MIN, RELEASE_BATCH)
     }
 
     /// Answers held on the bus (current and retired generations).
@@ -312,8 +324,7 @@ mod tests {
         }
     }
 
-    /// The server's loop (`Shared::retention_tick`, every 2.5 ms, releases at twice the answer
-    /// rate, 4 to 256 per tick) at a sustained 5 000 answers/s for 60 s with the default window:
+    /// The server's loop (`Shared::retention_tick`, every 2.5 ms, `release_pace`) at a sustained 5 000 answers/s for 60 s with the default window:
     /// what is held stays bounded. Releasing one generation at a time, each waiting out its
     /// hold before the next began, let 2.5 generations/s retire against fewer than one
     /// deleted per second, up to the readers' instance limit (a benchmark stall at 284 328 jobs).
@@ -338,7 +349,7 @@ mod tests {
                 r.rotated(r.current_generation(), next_gen);
                 next_gen += 1;
             }
-            let pace = (2 * r.take_noted() as usize).clamp(4, 256);
+            let pace = r.release_pace();
             let _ = r.release_batch(now, pace);
             if let Some(number) = r.delete_due(now) {
                 r.deleted(number);

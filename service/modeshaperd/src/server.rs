@@ -168,11 +168,6 @@ pub struct Shared {
     retention: Mutex<Retention>,
 }
 
-/// Jobs of a retired generation unregistered per retention tick: as many as answers came
-/// since the last tick, within these bounds (see `Shared::retention_tick`).
-const RELEASE_MIN: usize = 4;
-const RELEASE_BATCH: usize = 256;
-
 fn engine_kinds() -> Vec<String> {
     let parsed: serde_json::Value = serde_json::from_str(&modeshaper_engine::job_kinds()).unwrap_or_default();
     parsed
@@ -232,7 +227,7 @@ impl Shared {
     /// Moves the bus retention on (see `retention`): starts the next writer generation when the
     /// current one is full or old, unregisters jobs of the oldest retired generation once the
     /// window has passed it, and deletes it `HOLD` after the last. Old jobs are released at
-    /// twice the pace new answers arrive (at least RELEASE_MIN, at most RELEASE_BATCH per tick),
+    /// twice the pace new answers arrive (`Retention::release_pace`),
     /// so that clients get the unregisters spread out like the answers (a burst of 20 000
     /// unregister samples stalled a client). The unregisters run outside the lock.
     fn retention_tick(&self) {
@@ -250,9 +245,7 @@ impl Shared {
                     None => tracing::error!("cannot create the next status and result writers; the current ones stay"),
                 }
             }
-            // Twice the answer rate: a retired generation must be gone (released, then held)
-            // before the next one is due, or they pile up.
-            let pace = (2 * r.take_noted() as usize).clamp(RELEASE_MIN, RELEASE_BATCH);
+            let pace = r.release_pace();
             (r.release_batch(now, pace), r.delete_due(now))
         };
         if let Some((generation, jobs)) = release {
