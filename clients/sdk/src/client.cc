@@ -162,6 +162,10 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     ServerInfo info;
     Prefix prefix{};
     bool alive = false;
+    // Bumped when this server id is heard from another participant than before: the server
+    // restarted (or a second process took its id) before the first one's liveliness ran out.
+    std::uint64_t incarnation = 0;
+    bool heard = false;
   };
   std::map<std::string, Server> servers;
   std::multiset<Prefix> matched_request_readers;  // by participant
@@ -452,7 +456,10 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       }
       Server& srv = servers[s.server_id()];
       srv.alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
-      srv.prefix = PrefixOf(info.sample_identity.writer_guid());
+      const Prefix from = PrefixOf(info.sample_identity.writer_guid());
+      if (srv.heard && from != srv.prefix) ++srv.incarnation;
+      srv.heard = true;
+      srv.prefix = from;
       ServerInfo& si = srv.info;
       si.server_id = s.server_id();
       si.version = s.version();
@@ -491,6 +498,19 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   bool Reachable(const std::string& id) const {
     auto it = servers.find(id);
     return it != servers.end() && it->second.alive && matched_request_readers.count(it->second.prefix) > 0;
+  }
+
+  std::uint64_t Incarnation(const std::string& id) const {
+    std::lock_guard<std::mutex> lock(mu);
+    auto it = servers.find(id);
+    return it == servers.end() ? 0 : it->second.incarnation;
+  }
+
+  // Whether server `id` is another incarnation than `since` and already reachable as such.
+  bool RestartedAndReachable(const std::string& id, std::uint64_t since) const {
+    std::lock_guard<std::mutex> lock(mu);
+    auto it = servers.find(id);
+    return it != servers.end() && it->second.incarnation != since && Reachable(id);
   }
 };
 
@@ -699,6 +719,10 @@ Outcome Client::Run(const std::string& job_json, SubmitOptions options, std::chr
   std::set<std::string> tried;
   Outcome last = LocalError(*options.job_id, "no_server", "/target", "no attempt was made");
   const std::string fixed_target = options.target;
+  // Resubmissions to a target that restarted (below), at most: a flapping pair of processes
+  // under one server id must not keep a client resubmitting.
+  constexpr int kMaxRestartResubmits = 8;
+  int restarts = 0;
   for (int attempt = 0; attempt < std::max(attempts, 1); ++attempt) {
     if (fixed_target.empty()) {
       // The least loaded live server not tried yet; when all were tried, any live one.
@@ -711,15 +735,34 @@ Outcome Client::Run(const std::string& job_json, SubmitOptions options, std::chr
         }
       }
     }
+    // Read before the write when the target is known, so that a restart noticed while the
+    // request is written is not missed.
+    std::uint64_t incarnation = impl_->Incarnation(options.target);
     Job job = Submit(job_json, options);
+    if (options.target.empty()) incarnation = impl_->Incarnation(job.target());
     tried.insert(job.target());
-    const auto deadline = Clock::now() + attempt_timeout;
+    auto deadline = Clock::now() + attempt_timeout;
     while (true) {
       if (job.future().wait_for(std::chrono::milliseconds(50)) == std::future_status::ready) {
         last = job.future().get();
         // Busy and shut-down servers answer "busy": try elsewhere. Everything else is final.
         if (last.error_code != "busy") return last;
         break;
+      }
+      if (restarts < kMaxRestartResubmits && impl_->RestartedAndReachable(job.target(), incarnation)) {
+        // The target restarted under the same id (a kill -9 and a new process, seen before
+        // the dead one's liveliness ran out, so it never looked gone). The dead process may
+        // have taken the request with it, unstored; the new one answers a resubmission of the
+        // same id from its job store, or runs it, or (recovered from the store and queued)
+        // answers when it is done. Resubmitted now, without spending an attempt, instead of
+        // waiting out `attempt_timeout` for an answer that may never come.
+        ++restarts;
+        SubmitOptions again = options;
+        again.target = job.target();
+        incarnation = impl_->Incarnation(again.target);
+        job = Submit(job_json, again);
+        deadline = Clock::now() + attempt_timeout;
+        continue;
       }
       bool alive = false;
       for (const auto& s : Servers()) alive = alive || s.server_id == job.target();

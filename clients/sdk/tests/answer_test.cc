@@ -1,104 +1,29 @@
 // The SDK against a scripted server (the service's own bus shim, driven by this test): an
 // answer that belongs to an earlier job under the same id is not taken as this job's.
-#include <unistd.h>
-
 #include <chrono>
-#include <condition_variable>
-#include <deque>
-#include <mutex>
 #include <string>
-#include <thread>
 
 #include <gtest/gtest.h>
 
-#include "modeshaper/bus/server_bus.h"
 #include "modeshaper/sdk/client.h"
+#include "scripted_server.h"
 
 namespace {
 
 using namespace std::chrono_literals;
+using namespace scripted;
 namespace sdk = modeshaper::sdk;
-
-struct Seen {
-  std::string job_json;
-  msb_sample_identity identity{};
-  std::array<std::uint8_t, 16> id{};
-};
-
-struct Script {
-  std::mutex mu;
-  std::condition_variable cv;
-  std::deque<Seen> requests;
-  static void OnRequest(void* user, const msb_request* r) {
-    auto* s = static_cast<Script*>(user);
-    Seen seen;
-    seen.job_json.assign(r->job_json, r->job_json_len);
-    seen.identity = r->identity;
-    std::copy(r->job_id, r->job_id + 16, seen.id.begin());
-    std::lock_guard<std::mutex> lock(s->mu);
-    s->requests.push_back(seen);
-    s->cv.notify_all();
-  }
-  static void OnControl(void*, const std::uint8_t*, int, const char*) {}
-  Seen Next() {
-    std::unique_lock<std::mutex> lock(mu);
-    EXPECT_TRUE(cv.wait_for(lock, 10s, [&] { return !requests.empty(); })) << "no request came";
-    if (requests.empty()) return {};
-    Seen s = requests.front();
-    requests.pop_front();
-    return s;
-  }
-};
-
-int Domain() { return 150 + static_cast<int>(getpid() % 40); }
-
-int Answer(msb_server* server, const Seen& to, const std::string& client, const std::string& result_json,
-           const msb_sample_identity* related, int outcome = MSB_OUTCOME_OK, const char* code = "") {
-  msb_result r{};
-  r.job_id = to.id.data();
-  r.client_id = client.c_str();
-  r.outcome = outcome;
-  r.error_code = code;
-  r.error_message = "";
-  r.error_path = "";
-  r.result_json = result_json.c_str();
-  r.result_json_len = result_json.size();
-  r.related = related;
-  return msb_server_publish_result(server, &r);
-}
-
-bool WaitFor(const std::function<bool()>& done, std::chrono::milliseconds limit = 10s) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
 
 TEST(Answers, AnAnswerToAnEarlierJobUnderTheSameIdIsNotTaken) {
   Script script;
-  msb_server_config config{};
-  config.domain = Domain();
-  config.server_id = "scripted";
-  config.user = &script;
-  config.on_request = &Script::OnRequest;
-  config.on_control = &Script::OnControl;
-  char error[512] = {0};
-  msb_server* server = msb_server_new(&config, error, sizeof error);
+  std::string error;
+  const int domain = Domain();
+  msb_server* server = Start(&script, "scripted", domain, &error);
   ASSERT_NE(server, nullptr) << error;
-  msb_server_info info{};
-  info.version = "test";
-  info.engine_version = "0.1.0";
-  info.kinds = "simulate";
-  info.workers = 1;
-  info.queue_capacity = 8;
-  info.max_request_bytes = 1 << 20;
-  ASSERT_EQ(msb_server_publish_info(server, &info), 0);
 
   sdk::ClientOptions options;
   options.client_id = "answer-test";
-  options.domain = config.domain;
+  options.domain = domain;
   sdk::Client client(options);
   ASSERT_TRUE(client.WaitForServers(1, 10s));
 

@@ -153,6 +153,9 @@ class Client {
 
   // Submits and waits; when the server is busy, disappears or does not answer within
   // `attempt_timeout`, resubmits the same job id to another live server (up to `attempts`).
+  // When the target restarts under the same server id while a job waits (a new participant
+  // announces it), the job is resubmitted there at once (the restarted server answers from its
+  // store or runs it), without spending an attempt; at most 8 times per call.
   Outcome Run(const std::string& job_json, SubmitOptions options, std::chrono::milliseconds attempt_timeout,
               int attempts = 3);
 
