@@ -56,7 +56,14 @@
          instance: the request and the unregister the SDK writes once it is answered. With one,
          KEEP_ALL makes unregister_instance wait until the request is acknowledged (a heartbeat
          period, 10 ms), and inside a reception callback (where the acknowledgement would be
-         processed) for max_blocking_time: 1 s per job, the benchmark stall of issue 6. -->
+         processed) for max_blocking_time: 1 s per job, the benchmark stall of issue 6.
+         Heartbeat every 4 ms (10 ms before): with 10 ms, one SDK client at full load (16 jobs
+         in flight, ~11 000 jobs/s on this VM in its fast state) fell, in 5 of 6 runs of 120 s,
+         from ~11 000 to exactly 800 jobs/s (16 jobs per 20 ms: each round waiting for one
+         repair, heartbeat 10 ms + response delays 5 + 5 ms) for tens of seconds, starting at a
+         shared-memory "Buffer is being invalidated" in the client; with 4 ms, 0 of 5 runs
+         (docs/benchmarks.md, "service", throughput collapse). The heartbeat is sent only while
+         a request is unacknowledged. -->
     <data_writer profile_name="modeshaper.request_writer">
       <qos>
         <reliability>
@@ -75,7 +82,7 @@
         </resourceLimitsQos>
       </topic>
       <times>
-        <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
+        <heartbeatPeriod><sec>0</sec><nanosec>4000000</nanosec></heartbeatPeriod>
       </times>
     </data_writer>
     <data_reader profile_name="modeshaper.request_reader">

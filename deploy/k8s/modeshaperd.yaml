@@ -41,7 +41,7 @@ data:
             <historyQos><kind>KEEP_ALL</kind></historyQos>
             <resourceLimitsQos><max_samples>200000</max_samples><max_instances>100000</max_instances><max_samples_per_instance>2</max_samples_per_instance></resourceLimitsQos>
           </topic>
-          <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
+          <times><heartbeatPeriod><sec>0</sec><nanosec>4000000</nanosec></heartbeatPeriod></times>
         </data_writer>
         <data_reader profile_name="modeshaper.request_reader">
           <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>

@@ -10,6 +10,7 @@
 //                      [--plant ID --rate HZ --plant-seconds S] [--client-filter on|off]
 //                      [--bare-release-delay-ms MS]  (the bare pair's unregister delay, 1000)
 //                      [--bare-seconds S]  (the bare pair's throughput phase, default --seconds)
+//                      [--bare off]  (no bare pair: the service alone, e.g. for long runs)
 //                      [--server-pid PID]  (the server's CPU per job in the throughput phase)
 //        service_bench watch PLANT_ID [RATE_HZ [SECONDS]]                (the plant stream only)
 //        service_bench echo                                              (the baseline peer)
@@ -70,6 +71,8 @@ struct Stats {
   std::size_t throughput_jobs = 0;
   double self_cpu_us_per_job = -1, peer_cpu_us_per_job = -1;
   std::string stalled;  // non-empty: what was outstanding when no answer came for 10 s
+  // Throughput phase: jobs completed in each whole second (how the rate moves over a long run).
+  std::vector<std::size_t> per_second;
 };
 
 // User + system CPU time of this process so far, all threads (the SDK's DDS threads too).
@@ -286,6 +289,8 @@ Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start sta
   const double self0 = ProcessCpuSeconds(), peer0 = PidCpuSeconds(peer);
   const auto t0 = Clock::now();
   const auto end = t0 + std::chrono::duration<double>(seconds);
+  auto tick = t0 + std::chrono::seconds(1);
+  std::size_t at_tick = base;
   while (Clock::now() < end) {
     while (issued - done < inflight) start(issued++);
     const std::size_t before = done;
@@ -293,6 +298,11 @@ Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start sta
     if (done == before) {
       stall("throughput");
       break;
+    }
+    if (Clock::now() >= tick) {
+      st.per_second.push_back(done - at_tick);
+      at_tick = done;
+      tick += std::chrono::seconds(1);
     }
   }
   if (st.stalled.empty()) {
@@ -325,12 +335,32 @@ std::string SmallJob() {
   return job.dump();
 }
 
+// The slowest 5 s of the throughput phase against its median 5 s (consecutive, whole
+// seconds): 1 for an even rate, small for a run that collapsed for a while. 0 when the phase
+// is shorter than 10 s.
+double DipRatio(const std::vector<std::size_t>& per_second) {
+  constexpr std::size_t kWindow = 5;
+  if (per_second.size() < 2 * kWindow) return 0;
+  std::vector<double> windows;
+  for (std::size_t i = 0; i + kWindow <= per_second.size(); i += kWindow) {
+    double n = 0;
+    for (std::size_t k = 0; k < kWindow; ++k) n += static_cast<double>(per_second[i + k]);
+    windows.push_back(n);
+  }
+  std::vector<double> sorted = windows;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  return median > 0 ? sorted.front() / median : 0;
+}
+
 nlohmann::json StatsJson(const Stats& s, const char* rate_name) {
   nlohmann::json j = {{"p50_us", s.p50_us}, {"p99_us", s.p99_us}, {"max_us", s.max_us}, {"latency_samples", s.count},
                       {rate_name, s.rate}, {"throughput_jobs", s.throughput_jobs},
                       {"throughput_self_cpu_us_per_job", s.self_cpu_us_per_job},
                       {"throughput_peer_cpu_us_per_job", s.peer_cpu_us_per_job}};
   if (!s.stalled.empty()) j["stalled"] = s.stalled;
+  j["throughput_per_second"] = s.per_second;
+  j["throughput_dip_ratio"] = DipRatio(s.per_second);
   return j;
 }
 
@@ -421,6 +451,7 @@ int main(int argc, char** argv) {
   std::size_t count = 2000, inflight = 16;
   double seconds = 5, plant_rate = 1000, plant_seconds = 10;
   double bare_seconds = -1;  // the bare pair's throughput phase; < 0: as --seconds
+  bool bare_pair = true;      // --bare off: the service alone (long runs without the echo child)
   pid_t server_pid = -1;  // for the server's CPU per job in the throughput phase (run.sh passes it)
   bool client_filter = true;  // the SDK's client_id content filter on statuses and results
   std::chrono::milliseconds bare_release_delay{1000};  // as the SDK's kReleaseDelay; 0: at once
@@ -429,6 +460,7 @@ int main(int argc, char** argv) {
     else if (a[i] == "--count") count = std::stoul(a[i + 1]);
     else if (a[i] == "--seconds") seconds = std::stod(a[i + 1]);
     else if (a[i] == "--bare-seconds") bare_seconds = std::stod(a[i + 1]);
+    else if (a[i] == "--bare") bare_pair = a[i + 1] != "off";
     else if (a[i] == "--inflight") inflight = std::stoul(a[i + 1]);
     else if (a[i] == "--plant") plant = a[i + 1];
     else if (a[i] == "--rate") plant_rate = std::stod(a[i + 1]);
@@ -438,7 +470,7 @@ int main(int argc, char** argv) {
     else if (a[i] == "--bare-release-delay-ms") bare_release_delay = std::chrono::milliseconds(std::stol(a[i + 1]));
     else {
       std::cerr << "usage: service_bench [--server ID] [--count N] [--seconds S] [--inflight W] "
-                   "[--plant ID --rate HZ --plant-seconds S] | echo\n";
+                   "[--bare-seconds S] [--bare off] [--plant ID --rate HZ --plant-seconds S] | echo\n";
       return 2;
     }
   }
@@ -449,7 +481,7 @@ int main(int argc, char** argv) {
   const std::string job = SmallJob();
 
   // 1. Bare Fast DDS request/reply against an echo child process.
-  const pid_t child = fork();
+  const pid_t child = bare_pair ? fork() : -1;
   if (child == 0) {
     prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the benchmark
     execl("/proc/self/exe", argv[0], "echo", static_cast<char*>(nullptr));
@@ -459,7 +491,7 @@ int main(int argc, char** argv) {
   std::uint64_t bare_unregister_failures = 0;
   std::size_t bare_history_left = 0;
   double bare_cpu_us_per_pair = 0;  // this process only (the echo child is not counted)
-  {
+  if (bare_pair) {
     Pair& p = *new Pair;  // never deleted: see Leave
     p.release_delay = bare_release_delay;
     p.Open(false);
@@ -508,7 +540,7 @@ int main(int argc, char** argv) {
     std::cerr << "bare: unregister_instance p50 " << Percentile(p.unregister_us, 0.5) << " us, p99 "
               << Percentile(p.unregister_us, 0.99) << " us over " << p.unregister_us.size() << " calls\n";
   }
-  std::cerr << "bare Fast DDS: p50 " << bare.p50_us << " us, p99 " << bare.p99_us << " us, " << bare.rate
+  if (bare_pair) std::cerr << "bare Fast DDS: p50 " << bare.p50_us << " us, p99 " << bare.p99_us << " us, " << bare.rate
             << " pairs/s" << (bare.stalled.empty() ? "" : " STALLED " + bare.stalled) << "\n";
 
   // 2. The same through modeshaperd.
@@ -560,26 +592,31 @@ int main(int argc, char** argv) {
   if (failures > 0) std::cerr << "service_bench: " << failures << " jobs failed, first: " << first_error << "\n";
   std::cerr << "service: p50 " << svc.p50_us << " us, p99 " << svc.p99_us << " us, " << svc.rate << " jobs/s, CPU per job"
             << " in the throughput phase: server " << svc.peer_cpu_us_per_job << " us, client " << svc.self_cpu_us_per_job << " us"
+            << ", slowest 5 s / median 5 s " << DipRatio(svc.per_second)
             << (svc.stalled.empty() ? "" : " STALLED " + svc.stalled) << "\n";
 
   nlohmann::json out = {
       {"count", count}, {"inflight", inflight}, {"seconds", seconds}, {"client_filter", client_filter},
-      {"bare_fastdds", StatsJson(bare, "pairs_per_s")},
       {"service_small_job", StatsJson(svc, "jobs_per_s")},
-      {"ratio_service_over_bare", {{"p50", svc.p50_us / bare.p50_us}, {"p99", svc.p99_us / bare.p99_us},
-                                   {"throughput", bare.rate > 0 ? svc.rate / bare.rate : 0}}},
       {"targets", {{"p50_us", 500}, {"p99_us", 2000}, {"jobs_per_s", 5000}}},
       {"service_breakdown_us",
        {{"server_wall_p50", Percentile(server_s, 0.5)}, {"server_wall_p99", Percentile(server_s, 0.99)},
         {"engine_p50", Percentile(engine_s, 0.5)}, {"engine_p99", Percentile(engine_s, 0.99)}}}};
+  if (bare_pair) {
+    out["bare_fastdds"] = StatsJson(bare, "pairs_per_s");
+    out["ratio_service_over_bare"] = {{"p50", svc.p50_us / bare.p50_us}, {"p99", svc.p99_us / bare.p99_us},
+                                      {"throughput", bare.rate > 0 ? svc.rate / bare.rate : 0}};
+  }
   out["service_small_job"]["failures"] = failures;
   out["service_small_job"]["client_cpu_us_per_job"] = client_cpu_us_per_job;
   const modeshaper::sdk::AnswerChecks checks = client.answer_checks();
   out["service_small_job"]["answers_taken"] = {{"by_identity", checks.by_identity}, {"by_hash", checks.by_hash},
                                                {"without_hash", checks.without_hash}, {"refused", checks.refused}};
-  out["bare_fastdds"]["client_cpu_us_per_pair"] = bare_cpu_us_per_pair;
-  out["bare_fastdds"]["unregister_failures"] = bare_unregister_failures;
-  out["bare_fastdds"]["request_history_left"] = bare_history_left;
+  if (bare_pair) {
+    out["bare_fastdds"]["client_cpu_us_per_pair"] = bare_cpu_us_per_pair;
+    out["bare_fastdds"]["unregister_failures"] = bare_unregister_failures;
+    out["bare_fastdds"]["request_history_left"] = bare_history_left;
+  }
   if (!plant.empty()) {
     out["plant_state"] = MeasurePlant(plant, plant_rate, plant_seconds);
     const auto& e = out["plant_state"]["period_error_us"];
