@@ -6,8 +6,16 @@
   the binaries as the embedded default; point `dds.profiles` (server) or MODESHAPER_DDS_PROFILES
   (every process) at an edited copy to change it.
 
-  Default: this machine only. Shared memory for data, UDP on 127.0.0.1 for discovery, no
-  multicast leaves the host.
+  Default: this machine only. UDP on 127.0.0.1 for discovery and data, no multicast leaves
+  the host. Fast DDS' shared-memory transport (`modeshaper.shm`, below) is defined but not
+  used: with it, a client waiting through a server's kill -9 and restart was left unable to
+  reach the new server in 2 of 30 runs of the restart test (0 of 30 without it; the restarted
+  server takes over the dead one's shared-memory ports and clients keep writing to the old
+  ones, eProsima/Fast-DDS#4728, #4737, not in Debian's 2.9.1), and a buffer it reclaimed under
+  load started the throughput collapse described at the request writer below. Over UDP on
+  loopback the service benchmark's p50 is the same and its throughput 4 % lower
+  (docs/benchmarks.md, "service"). To use shared memory on a host where no server is ever
+  killed, list `modeshaper.shm` first in `userTransports` in an edited copy.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -32,7 +40,6 @@
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>modeshaper.shm</transport_id>
           <transport_id>modeshaper.udp_loopback</transport_id>
         </userTransports>
         <builtin>
