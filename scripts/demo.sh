@@ -2,7 +2,7 @@
 # The service demo (issue 6): starts a design server on its embedded defaults and a simulated
 # plant, submits the thesis' cavity example through the CLI and prints the result summary,
 # sends the design to the plant and shows plant states arriving, then shuts everything down.
-# Everything stays on this machine (shared memory, UDP on 127.0.0.1), in a private DDS domain.
+# Everything stays on this machine (UDP on 127.0.0.1), in a private DDS domain.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
