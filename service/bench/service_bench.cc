@@ -71,8 +71,10 @@ struct Stats {
   std::size_t throughput_jobs = 0;
   double self_cpu_us_per_job = -1, peer_cpu_us_per_job = -1;
   std::string stalled;  // non-empty: what was outstanding when no answer came for 10 s
-  // Throughput phase: jobs completed in each whole second (how the rate moves over a long run).
+  // Throughput phase: jobs completed in each whole second (how the rate moves over a long run),
+  // and its slowest 5 s against its median 5 s (DipRatio).
   std::vector<std::size_t> per_second;
+  double dip_ratio = 0;
 };
 
 // User + system CPU time of this process so far, all threads (the SDK's DDS threads too).
@@ -260,6 +262,23 @@ int Echo() {
   Leave(0);
 }
 
+// The slowest 5 s of the throughput phase against its median 5 s (consecutive, whole
+// seconds): 1 for an even rate, small for a run that collapsed for a while. 0 when the phase
+// is shorter than 10 s.
+double DipRatio(const std::vector<std::size_t>& per_second) {
+  constexpr std::size_t kWindow = 5;
+  if (per_second.size() < 2 * kWindow) return 0;
+  std::vector<double> windows;
+  for (std::size_t i = 0; i + kWindow <= per_second.size(); i += kWindow) {
+    double n = 0;
+    for (std::size_t k = 0; k < kWindow; ++k) n += static_cast<double>(per_second[i + k]);
+    windows.push_back(n);
+  }
+  std::sort(windows.begin(), windows.end());
+  const double median = windows[windows.size() / 2];
+  return median > 0 ? windows.front() / median : 0;
+}
+
 // Runs `start(i)` then waits for it, `count` times (latency), then keeps `inflight`
 // outstanding for `seconds` (throughput). `wait_done(n)` waits until n have completed or 10 s
 // pass without progress, and returns how many have completed.
@@ -310,6 +329,7 @@ Stats Measure(std::size_t count, double seconds, std::size_t inflight, Start sta
     if (done < issued) stall("throughput drain");
   }
   st.completed = done;
+  st.dip_ratio = DipRatio(st.per_second);
   st.rate = (done - base) / std::chrono::duration<double>(Clock::now() - t0).count();
   st.throughput_jobs = done - base;
   if (st.throughput_jobs > 0) {
@@ -335,24 +355,6 @@ std::string SmallJob() {
   return job.dump();
 }
 
-// The slowest 5 s of the throughput phase against its median 5 s (consecutive, whole
-// seconds): 1 for an even rate, small for a run that collapsed for a while. 0 when the phase
-// is shorter than 10 s.
-double DipRatio(const std::vector<std::size_t>& per_second) {
-  constexpr std::size_t kWindow = 5;
-  if (per_second.size() < 2 * kWindow) return 0;
-  std::vector<double> windows;
-  for (std::size_t i = 0; i + kWindow <= per_second.size(); i += kWindow) {
-    double n = 0;
-    for (std::size_t k = 0; k < kWindow; ++k) n += static_cast<double>(per_second[i + k]);
-    windows.push_back(n);
-  }
-  std::vector<double> sorted = windows;
-  std::sort(sorted.begin(), sorted.end());
-  const double median = sorted[sorted.size() / 2];
-  return median > 0 ? sorted.front() / median : 0;
-}
-
 nlohmann::json StatsJson(const Stats& s, const char* rate_name) {
   nlohmann::json j = {{"p50_us", s.p50_us}, {"p99_us", s.p99_us}, {"max_us", s.max_us}, {"latency_samples", s.count},
                       {rate_name, s.rate}, {"throughput_jobs", s.throughput_jobs},
@@ -360,7 +362,7 @@ nlohmann::json StatsJson(const Stats& s, const char* rate_name) {
                       {"throughput_peer_cpu_us_per_job", s.peer_cpu_us_per_job}};
   if (!s.stalled.empty()) j["stalled"] = s.stalled;
   j["throughput_per_second"] = s.per_second;
-  j["throughput_dip_ratio"] = DipRatio(s.per_second);
+  j["throughput_dip_ratio"] = s.dip_ratio;
   return j;
 }
 
@@ -592,7 +594,7 @@ int main(int argc, char** argv) {
   if (failures > 0) std::cerr << "service_bench: " << failures << " jobs failed, first: " << first_error << "\n";
   std::cerr << "service: p50 " << svc.p50_us << " us, p99 " << svc.p99_us << " us, " << svc.rate << " jobs/s, CPU per job"
             << " in the throughput phase: server " << svc.peer_cpu_us_per_job << " us, client " << svc.self_cpu_us_per_job << " us"
-            << ", slowest 5 s / median 5 s " << DipRatio(svc.per_second)
+            << ", slowest 5 s / median 5 s " << svc.dip_ratio
             << (svc.stalled.empty() ? "" : " STALLED " + svc.stalled) << "\n";
 
   nlohmann::json out = {

@@ -165,7 +165,6 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     // Bumped when this server id is heard from another participant than before: the server
     // restarted (or a second process took its id) before the first one's liveliness ran out.
     std::uint64_t incarnation = 0;
-    bool heard = false;
   };
   std::map<std::string, Server> servers;
   std::multiset<Prefix> matched_request_readers;  // by participant
@@ -457,8 +456,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       Server& srv = servers[s.server_id()];
       srv.alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
       const Prefix from = PrefixOf(info.sample_identity.writer_guid());
-      if (srv.heard && from != srv.prefix) ++srv.incarnation;
-      srv.heard = true;
+      if (srv.prefix != Prefix{} && from != srv.prefix) ++srv.incarnation;  // zero: not heard yet
       srv.prefix = from;
       ServerInfo& si = srv.info;
       si.server_id = s.server_id();
