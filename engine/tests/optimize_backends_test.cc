@@ -432,8 +432,11 @@ TEST(IpoptBackend, AutoMuOracleFollowsTheFormulation) {
     s.solver.ipopt.mu_oracle = strict ? MuOracle::kQualityFunction : MuOracle::kProbing;
     const TrialResult other = Optimize(s.problem, *backend, s.solver, start, JobContext());
     EXPECT_EQ(automatic.solve.evaluations, same.solve.evaluations) << formulation;
+    EXPECT_EQ(automatic.solve.iterations, same.solve.iterations) << formulation;
     EXPECT_EQ(automatic.figures.j_comp, same.figures.j_comp) << formulation;
-    EXPECT_NE(automatic.solve.evaluations, other.solve.evaluations) << formulation;
+    // Ipopt's own path differs (its iterations; the evaluations include the polish's, which
+    // can come out equal).
+    EXPECT_NE(automatic.solve.iterations, other.solve.iterations) << formulation;
   }
 }
 

@@ -1,6 +1,7 @@
 // One solve from a start, the figures a design achieves, and the Figure 30 diagnostics.
 #include "modeshaper/optimize/optimize.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -83,6 +84,123 @@ constexpr double kRoundOffF = 1e-26;
 // active (strict tight), the steps after it only moved J in the 16th digit while the rejected
 // ones that followed, until mu exceeded 1e6, took ~10 of a trial's ~65 evaluations.
 constexpr double kPolishMinDecrease = 1e-12;
+// The polish accepts a step whose violation exceeds its start's by at most this (and at most
+// (phi_tolerance / 10)^2).
+constexpr double kPolishViolationSlack = 1e-14;
+// Second-order corrections per polish step.
+constexpr int kCorrections = 6;
+
+// The polish step: min q(d) = d'B d / 2 + g'd over the box lo <= d <= hi and the linearised
+// constraints G d <= e (each with e >= 0, so d = 0 is feasible), by a primal active-set method:
+// from d = 0, equality-constrained steps on a working set of rows and bound-fixed variables,
+// a ratio test that adds the first blocking row or bound, and the most negative multiplier
+// dropped at each working-set optimum. B is positive definite, so q has one minimiser there.
+// Returns false when a solve gives a non-finite step (the step so far is kept in *d).
+bool ActiveSetStep(const Eigen::MatrixXd& b, const Eigen::VectorXd& g, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                   const Eigen::MatrixXd& gm, const Eigen::VectorXd& e, std::vector<signed char>* fixed, Eigen::VectorXd* d,
+                   std::vector<Eigen::Index>* working) {
+  const Eigen::Index n = g.size(), m = gm.rows();
+  d->setZero(n);
+  std::vector<Eigen::Index>& work = *working;  // rows held at G_i d = e_i
+  work.clear();
+  std::vector<bool> in_work(static_cast<std::size_t>(m), false);
+  // A row active at d = 0 joins when it is independent of those already in (a complex pair's
+  // two real parts give the same row twice).
+  auto independent = [&](Eigen::Index row) {
+    std::vector<Eigen::Index> rows(work);
+    rows.push_back(row);
+    Eigen::MatrixXd a = gm(rows, Eigen::all);
+    for (Eigen::Index i = 0; i < n; ++i)
+      if ((*fixed)[static_cast<std::size_t>(i)] != 0) a.col(i).setZero();
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a.transpose());
+    qr.setThreshold(1e-10);
+    return qr.rank() == a.rows();
+  };
+  for (Eigen::Index r = 0; r < m; ++r)
+    if (e(r) <= 0 && independent(r)) {
+      work.push_back(r);
+      in_work[static_cast<std::size_t>(r)] = true;
+    }
+  const double gscale = std::max(1.0, g.lpNorm<Eigen::Infinity>());
+  const int limit = static_cast<int>(3 * (n + m)) + 10;
+  for (int it = 0; it < limit; ++it) {
+    std::vector<Eigen::Index> free;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if ((*fixed)[static_cast<std::size_t>(i)] == 0) free.push_back(i);
+    const auto nf = static_cast<Eigen::Index>(free.size());
+    const auto nw = static_cast<Eigen::Index>(work.size());
+    const Eigen::VectorXd grad = b * *d + g;
+    // Range-space solve of the working set's KKT system: B_FF p = -grad_F - G_W' nu, G_W p = 0.
+    // (B is LM-damped but can be ill-conditioned where the residual leaves directions free, as
+    // at an exact design; LDL' of B keeps the plain LM step there.)
+    const Eigen::MatrixXd gw = gm(work, free);
+    Eigen::VectorXd p_f = Eigen::VectorXd::Zero(nf), nu = Eigen::VectorXd::Zero(nw);
+    if (nf > 0) {
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(b(free, free));
+      p_f = ldlt.solve(-grad(free));
+      if (nw > 0) {
+        const Eigen::MatrixXd bg = ldlt.solve(gw.transpose());  // B^-1 G_W'
+        nu = (gw * bg).completeOrthogonalDecomposition().solve(gw * p_f);
+        p_f -= bg * nu;
+      }
+      if (!p_f.allFinite() || !nu.allFinite()) return false;
+    }
+    Eigen::VectorXd p = Eigen::VectorXd::Zero(n);
+    p(free) = p_f;
+    // Ratio test: the largest alpha <= 1 keeping every bound and row outside the working set.
+    double alpha = 1;
+    Eigen::Index block_var = -1, block_row = -1;
+    for (Eigen::Index i : free) {
+      if (p(i) > 0 && (*d)(i) + p(i) > hi(i)) {
+        const double t = std::max(0.0, (hi(i) - (*d)(i)) / p(i));
+        if (t < alpha) alpha = t, block_var = i, block_row = -1;
+      } else if (p(i) < 0 && (*d)(i) + p(i) < lo(i)) {
+        const double t = std::max(0.0, (lo(i) - (*d)(i)) / p(i));
+        if (t < alpha) alpha = t, block_var = i, block_row = -1;
+      }
+    }
+    const Eigen::VectorXd gp = gm * p, gd = gm * *d;
+    for (Eigen::Index r = 0; r < m; ++r) {
+      if (in_work[static_cast<std::size_t>(r)] || !(gp(r) > 0) || gd(r) + gp(r) <= e(r)) continue;
+      const double t = std::max(0.0, (e(r) - gd(r)) / gp(r));
+      if (t < alpha) alpha = t, block_row = r, block_var = -1;
+    }
+    *d += alpha * p;
+    if (block_var >= 0) {
+      (*d)(block_var) = p(block_var) > 0 ? hi(block_var) : lo(block_var);
+      (*fixed)[static_cast<std::size_t>(block_var)] = p(block_var) > 0 ? 1 : -1;
+      continue;
+    }
+    if (block_row >= 0) {
+      work.push_back(block_row);
+      in_work[static_cast<std::size_t>(block_row)] = true;
+      continue;
+    }
+    // d is the working set's minimiser: drop the most negative multiplier, or stop.
+    const Eigen::VectorXd full = b * *d + g;
+    double worst = -1e-10 * gscale;
+    Eigen::Index drop_row = -1, drop_var = -1;
+    for (Eigen::Index w = 0; w < nw; ++w)
+      if (nu(w) < worst) worst = nu(w), drop_row = w, drop_var = -1;
+    const Eigen::VectorXd lagrangian = full + gm(work, Eigen::all).transpose() * nu;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const signed char s = (*fixed)[static_cast<std::size_t>(i)];
+      if (s == 0) continue;
+      const double multiplier = s > 0 ? -lagrangian(i) : lagrangian(i);  // >= 0 where the bound holds d back
+      if (multiplier < worst) worst = multiplier, drop_var = i, drop_row = -1;
+    }
+    if (drop_row >= 0) {
+      in_work[static_cast<std::size_t>(work[static_cast<std::size_t>(drop_row)])] = false;
+      work.erase(work.begin() + drop_row);
+    } else if (drop_var >= 0) {
+      (*fixed)[static_cast<std::size_t>(drop_var)] = 0;
+    } else {
+      return true;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures, double feasibility_tolerance) {
@@ -96,10 +214,13 @@ SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures,
   return s;
 }
 
-// Projected Levenberg-Marquardt on f = |r|^2 / 2 with the Nlp's Gauss-Newton Hessian H and
-// gradient g: (H_FF + mu (diag H_FF + eps)) d_F = -g_F over the variables F not held at a bound
-// by the gradient, the trial point clamped to the box; accepted when f falls and the violation
-// (bounds, linear and eigenvalue constraints) does not rise.
+// Levenberg-Marquardt on f = |r|^2 / 2 with the Nlp's Gauss-Newton Hessian H and gradient g,
+// each step the minimiser of d'(H + mu (diag H + eps)) d / 2 + g'd within the box and the
+// linearised constraints (ActiveSetStep): a constraint at or beyond its bound is held there to
+// first order, so the polish can follow an active eigenvalue constraint instead of stopping at
+// it. A step is accepted when f falls and the violation (bounds, linear and eigenvalue
+// constraints) stays within the start's, or within (phi_tolerance / 10)^2 (a curved
+// constraint's second-order term: 1e-7 in Re lambda by default).
 void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* r) {
   if (max_steps <= 0 || !nlp.gauss_newton() || r->x.size() != nlp.variables()) return;
   const auto start = std::chrono::steady_clock::now();
@@ -110,42 +231,96 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
   if (!nlp.Evaluate(r->x, true, &p)) return;
   if (!reused) ++r->evaluations;
   Eigen::VectorXd x = r->x;
-  const double h0 = Violation(nlp, x, p.c);
+  const double slack = design_nlp != nullptr ? std::pow(0.1 * design_nlp->problem().phi_tolerance, 2) : 0.0;
+  const double h_allowed = std::max(Violation(nlp, x, p.c), std::min(slack, kPolishViolationSlack));
   const int n = nlp.variables();
   const bool objective_first = design_nlp != nullptr && design_nlp->problem().formulation == Formulation::kStrict;
+  const Eigen::VectorXd &lower = nlp.lower(), &upper = nlp.upper();
+  const Eigen::VectorXd &c_lower = nlp.constraint_lower(), &c_upper = nlp.constraint_upper();
   double mu = 1e-4;
   for (int step = 0; step < 4 * max_steps && r->polish_steps < max_steps; ++step) {
     if (!(p.f > kRoundOffF) || ctx.ShouldStop()) break;  // J ~ 1e-13: round-off
-    std::vector<int> free;
+    // The constraints' linearisations G d <= e at x, e >= 0: a violated one may not get worse.
+    std::vector<Eigen::Index> rows;
+    std::vector<double> sign;
+    for (Eigen::Index i = 0; i < p.c.size(); ++i) {
+      if (std::isfinite(c_upper(i))) rows.push_back(i), sign.push_back(1);
+      if (std::isfinite(c_lower(i))) rows.push_back(i), sign.push_back(-1);
+    }
+    Eigen::MatrixXd gm(static_cast<Eigen::Index>(rows.size()), n);
+    Eigen::VectorXd e(static_cast<Eigen::Index>(rows.size()));
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const Eigen::Index i = rows[k], row = static_cast<Eigen::Index>(k);
+      gm.row(row) = sign[k] * p.jac.row(i);
+      e(row) = std::max(0.0, sign[k] > 0 ? c_upper(i) - p.c(i) : p.c(i) - c_lower(i));
+    }
+    const Eigen::VectorXd lo = (lower - x).cwiseMin(0.0), hi = (upper - x).cwiseMax(0.0);
+    std::vector<signed char> fixed(static_cast<std::size_t>(n), 0);
     for (int i = 0; i < n; ++i) {
-      const bool at_lower = x(i) <= nlp.lower()(i) && p.grad(i) > 0;
-      const bool at_upper = x(i) >= nlp.upper()(i) && p.grad(i) < 0;
-      if (!at_lower && !at_upper) free.push_back(i);
+      if (lo(i) >= 0 && p.grad(i) > 0) fixed[static_cast<std::size_t>(i)] = -1;
+      if (hi(i) <= 0 && p.grad(i) < 0) fixed[static_cast<std::size_t>(i)] = 1;
     }
-    if (free.empty()) break;
-    const auto nf = static_cast<Eigen::Index>(free.size());
-    Eigen::MatrixXd h(nf, nf);
-    Eigen::VectorXd g(nf);
-    for (Eigen::Index a = 0; a < nf; ++a) {
-      g(a) = p.grad(free[static_cast<std::size_t>(a)]);
-      for (Eigen::Index b = 0; b < nf; ++b) h(a, b) = p.hessian(free[static_cast<std::size_t>(a)], free[static_cast<std::size_t>(b)]);
-    }
-    const double scale = std::max(h.diagonal().maxCoeff(), 1e-300);
-    Eigen::MatrixXd lhs = h;
-    lhs.diagonal() += mu * (h.diagonal() + Eigen::VectorXd::Constant(nf, 1e-12 * scale));
-    const Eigen::VectorXd d = lhs.ldlt().solve(-g);
-    Eigen::VectorXd xt = x;
-    for (Eigen::Index a = 0; a < nf; ++a) xt(free[static_cast<std::size_t>(a)]) += d(a);
-    xt = xt.cwiseMax(nlp.lower()).cwiseMin(nlp.upper());
+    const double scale = std::max(p.hessian.diagonal().maxCoeff(), 1e-300);
+    Eigen::MatrixXd b = p.hessian;
+    b.diagonal() += mu * (p.hessian.diagonal() + Eigen::VectorXd::Constant(n, 1e-12 * scale));
+    Eigen::VectorXd d;
+    std::vector<Eigen::Index> working;
+    ActiveSetStep(b, p.grad, lo, hi, gm, e, &fixed, &d, &working);
+    Eigen::VectorXd xt = (x + d).cwiseMax(lower).cwiseMin(upper);
     NlpPoint q;
     ++r->evaluations;
     // Strict: f first (the residual alone), so a step that does not lower f is rejected without
     // the eigen-decomposition, with the same outcome as a full evaluation's. (The relaxed
     // formulation's objective is its whole evaluation.)
     double ft = 0;
-    const bool ok = d.allFinite() && (!objective_first || (nlp.EvaluateObjective(xt, &ft) && ft < p.f)) &&
-                    nlp.Evaluate(xt, false, &q);
-    if (ok && q.f < p.f && Violation(nlp, xt, q.c) <= h0) {
+    bool ok = d.allFinite() && d.squaredNorm() > 0 &&
+              (!objective_first || (nlp.EvaluateObjective(xt, &ft) && ft < p.f)) && nlp.Evaluate(xt, false, &q);
+    // Second-order correction: a curved constraint that the step held to first order has moved
+    // off its level. Up to kCorrections least-change moves (B's metric, the free variables, the
+    // same Jacobian) back onto the working set's levels and out of any newly violated row.
+    if (ok && q.f < p.f && Violation(nlp, xt, q.c) > h_allowed && !rows.empty()) {
+      std::vector<Eigen::Index> free;
+      for (int i = 0; i < n; ++i)
+        if (fixed[static_cast<std::size_t>(i)] == 0) free.push_back(i);
+      const auto nf = static_cast<Eigen::Index>(free.size());
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(b(free, free));
+      Eigen::VectorXd xc = xt;
+      NlpPoint qc = q;
+      double h_last = Violation(nlp, xt, q.c);
+      for (int k = 0; k < kCorrections && nf > 0; ++k) {
+        std::vector<Eigen::Index> soc(working);
+        Eigen::VectorXd excess(gm.rows());
+        for (std::size_t j = 0; j < rows.size(); ++j) {
+          const Eigen::Index i = rows[j], row = static_cast<Eigen::Index>(j);
+          const double now = sign[j] > 0 ? qc.c(i) - c_upper(i) : c_lower(i) - qc.c(i);
+          const double before = sign[j] > 0 ? p.c(i) - c_upper(i) : c_lower(i) - p.c(i);
+          excess(row) = now - std::max(0.0, before);
+          if (excess(row) > 0 && std::find(soc.begin(), soc.end(), row) == soc.end()) soc.push_back(row);
+        }
+        if (soc.empty()) break;
+        const Eigen::MatrixXd gf = gm(soc, free);
+        const Eigen::VectorXd target = -excess(soc);
+        const Eigen::MatrixXd bg = ldlt.solve(gf.transpose());  // B^-1 G'
+        // (A complex pair's two real parts give one row twice: the minimum-norm solution.)
+        const Eigen::VectorXd dc = bg * (gf * bg).completeOrthogonalDecomposition().solve(target);
+        if (!dc.allFinite()) break;
+        xc(free) += dc;
+        xc = xc.cwiseMax(lower).cwiseMin(upper);
+        ++r->evaluations;
+        double fc = 0;
+        if ((objective_first && !(nlp.EvaluateObjective(xc, &fc) && fc < p.f)) || !nlp.Evaluate(xc, false, &qc) || !(qc.f < p.f))
+          break;
+        const double hc = Violation(nlp, xc, qc.c);
+        if (hc <= h_allowed) {
+          xt = xc;
+          q = std::move(qc);
+          break;
+        }
+        if (!(hc < h_last)) break;
+        h_last = hc;
+      }
+    }
+    if (ok && q.f < p.f && Violation(nlp, xt, q.c) <= h_allowed) {
       NlpPoint qd;
       ++r->evaluations;
       if (!nlp.Evaluate(xt, true, &qd)) break;

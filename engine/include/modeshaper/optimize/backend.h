@@ -113,11 +113,13 @@ struct CobylaOptions {
 
 struct SolverOptions {
   double time_limit_s = 0;      // per solve, 0 = none (the job's deadline always applies)
-  // After any backend, when the Nlp is a squared residual (gauss_newton()): projected
-  // Levenberg-Marquardt steps on f from the backend's answer, each accepted only when it lowers
-  // f without raising the constraint and bound violation. Takes an exactly reachable target
-  // from the backends' resolution (1e-4..1e-6) to round-off. 0 steps: off.
-  int polish_iterations = 30;
+  // After any backend, when the Nlp is a squared residual (gauss_newton()): Levenberg-Marquardt
+  // steps on f from the backend's answer within the box and the constraints' linearisations
+  // (with second-order corrections), each accepted only when it lowers f without raising the
+  // violation beyond the start's or (phi_tolerance / 10)^2. Takes an exactly reachable target
+  // from the backends' resolution (1e-4..1e-6) to round-off, and a design stopped near an active
+  // eigenvalue constraint along it. Up to this many accepted steps; 0: off.
+  int polish_iterations = 100;
   IpoptOptions ipopt;
   PatternSearchOptions pattern;
   CobylaOptions cobyla;
