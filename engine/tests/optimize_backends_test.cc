@@ -35,6 +35,13 @@ Json ConstrainedSpec() {
       "phi": -2, "bounds": {"groups": {"entry": [-10, 10]}}})");
 }
 
+// Ipopt's acceptable stop before 13 Dec 2026 (acceptable_tol 1e-4 held for 5 iterations; now
+// 1e-2 at the first iterate): the trials some tests pin were found with it.
+void PreviousAcceptableStop(IpoptOptions* o) {
+  o->acceptable_tolerance = 1e-4;
+  o->acceptable_iterations = 5;
+}
+
 // min 1 + 1e-3 (x - 0.3)^2 on [0, 1]: from x = 0.9 f can fall by 3.6e-4 of f at most.
 class FlatBowl : public Nlp {
  public:
@@ -319,6 +326,7 @@ TEST(Optimize, TrialStatusDescribesTheReturnedDesign) {
 // trial is converged (raw status kept).
 TEST(IpoptBackend, PolishedDesignAfterIpoptInfeasibleIsNotReportedInfeasible) {
   OptimizeSpec s = Read(PendulumSpec("[1,2]", "loose", "strict"));
+  PreviousAcceptableStop(&s.solver.ipopt);
   auto backend = MakeBackend(BackendKind::kIpopt);
   const TrialResult t = Optimize(s.problem, *backend, s.solver, RandomStart(s.problem, 1, 5), JobContext());
   ASSERT_EQ(t.solve.raw_status, "Infeasible_Problem_Detected");
@@ -354,6 +362,7 @@ TEST(IpoptBackend, DerivativeCheckerFindsNoErrorsOnThePendulum) {
 TEST(IpoptBackend, CrawlRuleHandsACreepingSolveToThePolish) {
   OptimizeSpec s = Read(PendulumSpec("[1,2]", "loose", "strict"));
   s.solver.ipopt.mu_oracle = IpoptOptions::MuOracle::kQualityFunction;
+  PreviousAcceptableStop(&s.solver.ipopt);
   auto backend = MakeBackend(BackendKind::kIpopt);
   const Eigen::VectorXd start = RandomStart(s.problem, 1, 16);
   const TrialResult crawl = Optimize(s.problem, *backend, s.solver, start, JobContext());
@@ -422,6 +431,9 @@ TEST(IpoptBackend, AutoMuOracleFollowsTheFormulation) {
   using MuOracle = IpoptOptions::MuOracle;
   for (const char* formulation : {"strict", "relaxed"}) {
     OptimizeSpec s = Read(PendulumSpec("[1,2]", "tight", formulation));
+    // (With the earlier acceptable stop, where the two oracles' paths differ in length on this
+    // start; with today's the strict solves stop after the same number of iterations.)
+    PreviousAcceptableStop(&s.solver.ipopt);
     auto backend = MakeBackend(BackendKind::kIpopt);
     const Eigen::VectorXd start = RandomStart(s.problem, 1, 2);
     ASSERT_EQ(s.solver.ipopt.mu_oracle, MuOracle::kAuto);

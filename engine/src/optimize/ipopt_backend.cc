@@ -257,6 +257,9 @@ void SetOptions(Ipopt::OptionsList& opts, const IpoptOptions& o, bool gauss_newt
   opts.SetIntegerValue("max_iter", o.max_iterations);
   opts.SetNumericValue("acceptable_tol", o.acceptable_tolerance);
   opts.SetIntegerValue("acceptable_iter", o.acceptable_iterations);
+  // An acceptable stop must still be feasible to the same tolerance as a regular one (Ipopt's
+  // default would accept 1e-2): the polish that follows keeps, but does not restore, feasibility.
+  opts.SetNumericValue("acceptable_constr_viol_tol", o.constraint_tolerance);
   opts.SetStringValue("mu_strategy", "adaptive");
   opts.SetStringValue("mu_oracle", o.mu_oracle == IpoptOptions::MuOracle::kProbing ? "probing" : "quality-function");
   if (time_limit_s > 0) opts.SetNumericValue("max_cpu_time", time_limit_s);

@@ -41,8 +41,14 @@ struct IpoptOptions {
   int crawl_window = 30;
   int crawl_count = 24;
   int crawl_line_search_trials = 8;
-  double acceptable_tolerance = 1e-4; // Ipopt `acceptable_tol` (its default 1e-6)
-  int acceptable_iterations = 5;      // Ipopt `acceptable_iter` (its default 15)
+  // Ipopt `acceptable_tol` (its default 1e-6) and `acceptable_iter` (its default 15): Ipopt
+  // hands over at the first iterate within 1e-2 of its scaled optimality error and feasible to
+  // constraint_tolerance, and the polish (which follows an active constraint since 13 Dec 2026)
+  // finishes the design. On the ch. VI rows, against the earlier 1e-4 held for 5 iterations,
+  // Ipopt's iterations per trial fell 16.7 -> 10.6 (strict tight) and 20.3 -> 10.4 (strict
+  // loose) at the same or lower J (docs/benchmarks.md, optimize).
+  double acceptable_tolerance = 1e-2;
+  int acceptable_iterations = 1;
   int lbfgs_memory = 6;               // Ipopt `limited_memory_max_history`
   // Ipopt `mu_oracle` of its adaptive barrier update. kAuto: probing (Mehrotra's predictor)
   // for the strict formulation, Ipopt's default quality function otherwise; on the ch. VI
