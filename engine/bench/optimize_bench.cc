@@ -148,7 +148,12 @@ void BM_StudyRow(benchmark::State& state, const std::string& formulation, const 
   OptimizeSpec s = Read(Spec(preset, formulation, backend));
   // MODESHAPER_OPTIMIZE_BENCH_STALL="K,tol" overrides the pattern search's stall rule.
   if (const char* stall = std::getenv("MODESHAPER_OPTIMIZE_BENCH_STALL")) {
-    std::sscanf(stall, "%d,%lf", &s.solver.pattern.stall_iterations, &s.solver.pattern.stall_tolerance);
+    int iterations = 0;
+    double tolerance = 0;
+    if (std::sscanf(stall, "%d,%lf", &iterations, &tolerance) == 2) {
+      s.solver.pattern.stall_iterations = iterations;
+      s.solver.pattern.stall_tolerance = tolerance;
+    }
   }
   // MODESHAPER_OPTIMIZE_BENCH_INDEPENDENCE=eps sets relaxed.independence (0 = off).
   if (const char* ind = std::getenv("MODESHAPER_OPTIMIZE_BENCH_INDEPENDENCE")) s.problem.relaxed_independence = std::atof(ind);

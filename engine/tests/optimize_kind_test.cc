@@ -89,8 +89,13 @@ TEST(OptimizeKind, ReadsTheRelaxedIndependence) {
 
 TEST(OptimizeKind, ReadsThePatternSearchStallRule) {
   const optimize::OptimizeSpec on = optimize::testing::Read(PendulumSpec("[1,2]", "tight", "strict", R"("pattern_search")"));
-  EXPECT_EQ(on.solver.pattern.stall_iterations, 50);
-  EXPECT_EQ(on.solver.pattern.stall_tolerance, 1e-4);
+  // Unset: resolved per trial (the hand-over stops when the polish follows, else the final ones).
+  EXPECT_FALSE(on.solver.pattern.stall_iterations.has_value());
+  EXPECT_FALSE(on.solver.pattern.stall_tolerance.has_value());
+  EXPECT_FALSE(on.solver.pattern.mesh_tolerance.has_value());
+  EXPECT_EQ(on.solver.pattern.StallIterations(false), 50);
+  EXPECT_EQ(on.solver.pattern.StallTolerance(false), 1e-4);
+  EXPECT_EQ(on.solver.pattern.MeshTolerance(false), 1e-6);
   const optimize::OptimizeSpec off = optimize::testing::Read(PendulumSpec(
       "[1,2]", "tight", "strict", R"({"name": "pattern_search", "stall_iterations": 0, "stall_tolerance": 1e-6})"));
   EXPECT_EQ(off.solver.pattern.stall_iterations, 0);

@@ -162,5 +162,33 @@ TEST(Polish, FinishesCoarsePatternSearchDesignsOnTheActiveEigenvalueConstraint) 
   EXPECT_GE(gaps, 3);
 }
 
+// Pattern search's unset stops: the hand-over ones when the polish follows (Frobenius norm,
+// polish on), the final (MATLAB's mesh, our stall rule) ones otherwise; a set value either way.
+TEST(Polish, PatternSearchHandsOverToThePolishOnlyWhenOneFollows) {
+  using P = PatternSearchOptions;
+  OptimizeSpec s = testing::Read(testing::PendulumSpec("[1,2]", "tight", "strict", "\"pattern_search\""));
+  const internal::DesignNlp frobenius(s.problem, "/spec");
+  SolverOptions r = internal::ResolvedOptions(frobenius, s.solver);
+  EXPECT_EQ(r.pattern.mesh_tolerance, P::kHandOverMeshTolerance);
+  EXPECT_EQ(r.pattern.stall_iterations, P::kHandOverStallIterations);
+  EXPECT_EQ(r.pattern.stall_tolerance, P::kHandOverStallTolerance);
+  SolverOptions no_polish = s.solver;
+  no_polish.polish_iterations = 0;
+  r = internal::ResolvedOptions(frobenius, no_polish);
+  EXPECT_EQ(r.pattern.mesh_tolerance, P::kFinalMeshTolerance);
+  EXPECT_EQ(r.pattern.stall_iterations, P::kFinalStallIterations);
+  EXPECT_EQ(r.pattern.stall_tolerance, P::kFinalStallTolerance);
+  s.problem.norm = Norm::kOne;  // no Gauss-Newton form: no polish
+  const internal::DesignNlp one(s.problem, "/spec");
+  EXPECT_EQ(internal::ResolvedOptions(one, s.solver).pattern.mesh_tolerance, P::kFinalMeshTolerance);
+  SolverOptions set = s.solver;
+  set.pattern.mesh_tolerance = 1e-5;
+  set.pattern.stall_iterations = 0;
+  r = internal::ResolvedOptions(frobenius, set);
+  EXPECT_EQ(r.pattern.mesh_tolerance, 1e-5);
+  EXPECT_EQ(r.pattern.stall_iterations, 0);
+  EXPECT_EQ(r.pattern.stall_tolerance, P::kHandOverStallTolerance);
+}
+
 }  // namespace
 }  // namespace modeshaper::optimize

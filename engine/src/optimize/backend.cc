@@ -33,11 +33,11 @@ bool SolverOptions::IsValid(std::string* why) const {
   if (!(pattern.initial_mesh > 0 && pattern.initial_mesh <= 1)) return fail("pattern.initial_mesh: must be in (0, 1]");
   if (!(pattern.expansion >= 1)) return fail("pattern.expansion = " + std::to_string(pattern.expansion) + ": must be >= 1");
   if (!(pattern.contraction > 0 && pattern.contraction < 1)) return fail("pattern.contraction: must be in (0, 1)");
-  if (!(pattern.mesh_tolerance > 0)) return fail("pattern.mesh_tolerance: must be > 0");
+  if (pattern.mesh_tolerance && !(*pattern.mesh_tolerance > 0)) return fail("pattern.mesh_tolerance: must be > 0");
   if (pattern.max_evaluations < 0) return fail("pattern.max_evaluations: must be >= 0");
   if (pattern.max_iterations < 0) return fail("pattern.max_iterations: must be >= 0");
-  if (pattern.stall_iterations < 0) return fail("pattern.stall_iterations: must be >= 0");
-  if (!(pattern.stall_tolerance >= 0)) return fail("pattern.stall_tolerance: must be >= 0");
+  if (pattern.stall_iterations && *pattern.stall_iterations < 0) return fail("pattern.stall_iterations: must be >= 0");
+  if (pattern.stall_tolerance && !(*pattern.stall_tolerance >= 0)) return fail("pattern.stall_tolerance: must be >= 0");
   if (!(cobyla.initial_step > 0 && cobyla.initial_step <= 1)) return fail("cobyla.initial_step: must be in (0, 1]");
   if (!(cobyla.xtol_rel >= 0) || !(cobyla.ftol_rel >= 0)) return fail("cobyla.xtol_rel / ftol_rel: must be >= 0");
   if (cobyla.max_evaluations < 0) return fail("cobyla.max_evaluations: must be >= 0");

@@ -343,17 +343,24 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
   r->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+SolverOptions ResolvedOptions(const DesignNlp& nlp, const SolverOptions& options) {
+  SolverOptions resolved = options;
+  if (options.ipopt.mu_oracle == IpoptOptions::MuOracle::kAuto)
+    resolved.ipopt.mu_oracle = nlp.problem().formulation == Formulation::kStrict ? IpoptOptions::MuOracle::kProbing
+                                                                                 : IpoptOptions::MuOracle::kQualityFunction;
+  // Pattern search hands over to the polish when one follows (PatternSearchOptions, stops).
+  const bool polished = options.polish_iterations > 0 && nlp.gauss_newton();
+  PatternSearchOptions& ps = resolved.pattern;
+  ps.mesh_tolerance = ps.MeshTolerance(polished);
+  ps.stall_iterations = ps.StallIterations(polished);
+  ps.stall_tolerance = ps.StallTolerance(polished);
+  return resolved;
+}
+
 TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOptions& options,
                   const Eigen::VectorXd& start, const JobContext& ctx) {
   TrialResult t;
-  if (options.ipopt.mu_oracle == IpoptOptions::MuOracle::kAuto) {
-    SolverOptions resolved = options;
-    resolved.ipopt.mu_oracle = nlp.problem().formulation == Formulation::kStrict ? IpoptOptions::MuOracle::kProbing
-                                                                                 : IpoptOptions::MuOracle::kQualityFunction;
-    backend.Solve(nlp, nlp.FromParameters(start), resolved, ctx, &t.solve);
-  } else {
-    backend.Solve(nlp, nlp.FromParameters(start), options, ctx, &t.solve);
-  }
+  backend.Solve(nlp, nlp.FromParameters(start), ResolvedOptions(nlp, options), ctx, &t.solve);
   if (t.solve.status != SolveStatus::kCancelled) Polish(nlp, options.polish_iterations, ctx, &t.solve);
   t.parameters = nlp.ToParameters(t.solve.x);
   t.figures = Figures(nlp.problem(), t.parameters);

@@ -347,6 +347,10 @@ class PatternSearch : public Backend {
   void DoSolve(const Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options, const JobContext& ctx,
                SolverResult* result) const override {
     const PatternSearchOptions& o = options.pattern;
+    // Unset stops are the final ones here; internal::Solve sets the hand-over ones when a
+    // polish follows.
+    const double mesh_tolerance = o.MeshTolerance(false), stall_tolerance = o.StallTolerance(false);
+    const int stall_iterations = o.StallIterations(false);
     const std::unique_ptr<VariableProjection> projection =
         o.variable_projection ? MakeVariableProjection(nlp) : nullptr;
     std::vector<char> skip(static_cast<std::size_t>(nlp.variables()), 0);
@@ -415,10 +419,10 @@ class PatternSearch : public Backend {
     auto fell = [&](double before, double now) {
       if (!(now < before)) return false;
       if (!std::isfinite(before)) return true;
-      return before - now > o.stall_tolerance * std::abs(before);
+      return before - now > stall_tolerance * std::abs(before);
     };
     auto stalled = [&] {
-      const int k = o.stall_iterations;
+      const int k = stall_iterations;
       if (k <= 0 || static_cast<int>(history.size()) <= k) return false;
       const Progress& a = history[history.size() - 1 - static_cast<std::size_t>(k)];
       const Progress b = progress();
@@ -426,7 +430,7 @@ class PatternSearch : public Backend {
     };
     history.push_back(progress());
     while (true) {
-      if (mesh < o.mesh_tolerance) { status = SolveStatus::kConverged; result->raw_status = "mesh_tolerance"; break; }
+      if (mesh < mesh_tolerance) { status = SolveStatus::kConverged; result->raw_status = "mesh_tolerance"; break; }
       if (stalled()) { status = SolveStatus::kConverged; result->raw_status = "stalled"; break; }
       if (watch.ShouldStop()) { status = watch.StopStatus(); result->raw_status = "stopped"; break; }
       if (s.Exhausted()) { status = SolveStatus::kIterationLimit; result->raw_status = "max_evaluations"; break; }

@@ -8,8 +8,14 @@ namespace modeshaper::optimize::internal {
 TrialResult Solve(const DesignNlp& nlp, const Backend& backend, const SolverOptions& options,
                   const Eigen::VectorXd& start, const JobContext& ctx);
 
-// Projected Levenberg-Marquardt polish of r->x on the Gauss-Newton Nlp (at most max_steps
-// accepted steps; stops at round-off J, or once a step lowers f by at most 1e-12 of it).
+// The options a trial's backend gets: Ipopt's kAuto mu oracle by formulation, and pattern
+// search's unset stops, the hand-over ones when the polish follows (polish_iterations > 0 on a
+// Gauss-Newton Nlp), else the final ones.
+SolverOptions ResolvedOptions(const DesignNlp& nlp, const SolverOptions& options);
+
+// Levenberg-Marquardt polish of r->x on the Gauss-Newton Nlp within the box and the
+// constraints' linearisations (at most max_steps accepted steps; stops at round-off J, or once
+// a step lowers f by at most 1e-12 of it).
 void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* r);
 
 // The engine status of a trial, describing the design it returns (docs/kinds/optimize.md,

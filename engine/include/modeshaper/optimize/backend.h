@@ -3,6 +3,7 @@
 // non-virtual Solve checks capability, merges the job's limits into the options, resets the
 // result and calls DoSolve. Results are generic, with typed per-backend details.
 #include <memory>
+#include <optional>
 #include <string>
 #include <variant>
 
@@ -78,15 +79,40 @@ struct PatternSearchOptions {
                                 // jump from bound to bound
   double expansion = 2.0;
   double contraction = 0.5;
-  double mesh_tolerance = 1e-6;
+  // The stops (mesh_tolerance, stall_iterations, stall_tolerance) are unset by default, and then
+  // depend on what follows the search: with a polish after it (the Frobenius norm with
+  // SolverOptions::polish_iterations > 0; internal::Solve decides), the hand-over stops
+  // kHandOver*: the search stops at a mesh of 3e-3 of the bound widths, or after 30 polls that
+  // lowered no incumbent by 1e-3 of its value, and the polish, with exact derivatives, finishes
+  // the design (on the ch. VI study: the pattern rows at half the evaluations, fewer trials at
+  // a budget, and 4-8 % fewer strict tight starts within 1 % of the best: docs/benchmarks.md).
+  // Without a polish (1-, inf- and 2-norms, or polish_iterations 0): MATLAB's MeshTolerance 1e-6
+  // and our stall rule, kFinal*. A value set here applies either way.
+  std::optional<double> mesh_tolerance;
   int max_evaluations = 0;      // 0: 2000 * n (MATLAB)
   int max_iterations = 0;       // 0: 100 * n (MATLAB)
   bool opportunistic = true;    // MATLAB UseCompletePoll = false
   // Ours (MATLAB has none): stop ("stalled"; converged when feasible) once no incumbent (the
   // feasible one's f, the infeasible one's h and f) fell by more than stall_tolerance times
   // its value over the last stall_iterations polls (0: off, MATLAB's budgets only).
-  int stall_iterations = 50;
-  double stall_tolerance = 1e-4;
+  std::optional<int> stall_iterations;
+  std::optional<double> stall_tolerance;
+  static constexpr double kFinalMeshTolerance = 1e-6;
+  static constexpr int kFinalStallIterations = 50;
+  static constexpr double kFinalStallTolerance = 1e-4;
+  static constexpr double kHandOverMeshTolerance = 3e-3;
+  static constexpr int kHandOverStallIterations = 30;
+  static constexpr double kHandOverStallTolerance = 1e-3;
+  // The stops in force: each one set, else the hand-over (polished) or the final one.
+  double MeshTolerance(bool polished) const {
+    return mesh_tolerance.value_or(polished ? kHandOverMeshTolerance : kFinalMeshTolerance);
+  }
+  int StallIterations(bool polished) const {
+    return stall_iterations.value_or(polished ? kHandOverStallIterations : kFinalStallIterations);
+  }
+  double StallTolerance(bool polished) const {
+    return stall_tolerance.value_or(polished ? kHandOverStallTolerance : kFinalStallTolerance);
+  }
   // Ours (a search step in GPS/MADS terms, MATLAB's SearchFcn): when the Nlp has variables with
   // a closed-form minimiser given the others (the relaxed formulation's free eigenvectors in
   // the Frobenius norm), they are not polled: a search step sets them to that minimiser at the
