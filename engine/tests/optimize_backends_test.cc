@@ -43,25 +43,14 @@ void PreviousAcceptableStop(IpoptOptions* o) {
 }
 
 // min 1 + 1e-3 (x - 0.3)^2 on [0, 1]: from x = 0.9 f can fall by 3.6e-4 of f at most.
-class FlatBowl : public Nlp {
+class FlatBowl : public testing::BoundedNlp {
  public:
-  FlatBowl() : lower_(Eigen::VectorXd::Zero(1)), upper_(Eigen::VectorXd::Ones(1)), scale_(Eigen::VectorXd::Ones(1)) {}
-  int variables() const override { return 1; }
-  int constraints() const override { return 0; }
-  const Eigen::VectorXd& lower() const override { return lower_; }
-  const Eigen::VectorXd& upper() const override { return upper_; }
-  const Eigen::VectorXd& constraint_lower() const override { return none_; }
-  const Eigen::VectorXd& constraint_upper() const override { return none_; }
-  const Eigen::VectorXd& scale() const override { return scale_; }
-  bool smooth() const override { return true; }
+  FlatBowl() : BoundedNlp(Eigen::VectorXd::Zero(1), Eigen::VectorXd::Ones(1)) {}
   bool Evaluate(const Eigen::VectorXd& x, bool, NlpPoint* out) const override {
     out->f = 1 + 1e-3 * (x(0) - 0.3) * (x(0) - 0.3);
     out->c.resize(0);
     return true;
   }
-
- private:
-  Eigen::VectorXd lower_, upper_, scale_, none_;
 };
 
 TEST(PatternSearch, StopsAsStalledWhenTheIncumbentNoLongerImproves) {

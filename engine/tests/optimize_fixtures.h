@@ -3,7 +3,9 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <utility>
 
+#include "modeshaper/optimize/nlp.h"
 #include "modeshaper/optimize/spec.h"
 
 namespace modeshaper::optimize::testing {
@@ -20,5 +22,25 @@ inline Json PendulumSpec(const std::string& actuated = "[1,2]", const std::strin
 }
 
 inline OptimizeSpec Read(const Json& spec) { return ReadOptimizeSpec(Reader(spec, "/spec")); }
+
+// Test problems' bounds held as members: box [lower, upper], constraint bounds (none by
+// default), the derivative-free scale (the box width); smooth. Subclasses give Evaluate.
+class BoundedNlp : public Nlp {
+ public:
+  BoundedNlp(Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd c_lower = {}, Eigen::VectorXd c_upper = {})
+      : lower_(std::move(lower)), upper_(std::move(upper)), c_lower_(std::move(c_lower)), c_upper_(std::move(c_upper)),
+        scale_(upper_ - lower_) {}
+  int variables() const override { return static_cast<int>(lower_.size()); }
+  int constraints() const override { return static_cast<int>(c_upper_.size()); }
+  const Eigen::VectorXd& lower() const override { return lower_; }
+  const Eigen::VectorXd& upper() const override { return upper_; }
+  const Eigen::VectorXd& constraint_lower() const override { return c_lower_; }
+  const Eigen::VectorXd& constraint_upper() const override { return c_upper_; }
+  const Eigen::VectorXd& scale() const override { return scale_; }
+  bool smooth() const override { return true; }
+
+ private:
+  Eigen::VectorXd lower_, upper_, c_lower_, c_upper_, scale_;
+};
 
 }  // namespace modeshaper::optimize::testing

@@ -263,20 +263,11 @@ TEST(PatternSearch, RejectingOnTheObjectiveFirstKeepsTheTrajectory) {
 // bounds; the second is inactive at the optimum x* = 1/sqrt(n) * 1, f* = n (2 - 1/sqrt(n))^2 / 2).
 // Its constraint is curved, so a step to the boundary of its linear model ends outside it: the
 // model search proposes infeasible points. Every full evaluation is recorded with its h.
-class BallNlp : public Nlp {
+class BallNlp : public testing::BoundedNlp {
  public:
   explicit BallNlp(int n)
-      : lower_(Eigen::VectorXd::Constant(n, -2)), upper_(Eigen::VectorXd::Constant(n, 2)),
-        c_lower_(Eigen::VectorXd::Constant(2, -std::numeric_limits<double>::infinity())),
-        c_upper_(Eigen::VectorXd::Constant(2, 1.0)), scale_(Eigen::VectorXd::Constant(n, 4)) {}
-  int variables() const override { return static_cast<int>(lower_.size()); }
-  int constraints() const override { return 2; }
-  const Eigen::VectorXd& lower() const override { return lower_; }
-  const Eigen::VectorXd& upper() const override { return upper_; }
-  const Eigen::VectorXd& constraint_lower() const override { return c_lower_; }
-  const Eigen::VectorXd& constraint_upper() const override { return c_upper_; }
-  const Eigen::VectorXd& scale() const override { return scale_; }
-  bool smooth() const override { return true; }
+      : BoundedNlp(Eigen::VectorXd::Constant(n, -2), Eigen::VectorXd::Constant(n, 2),
+                   Eigen::VectorXd::Constant(2, -std::numeric_limits<double>::infinity()), Eigen::VectorXd::Constant(2, 1.0)) {}
   bool Evaluate(const Eigen::VectorXd& x, bool, NlpPoint* out) const override {
     out->f = 0.5 * (x.array() - 2.0).matrix().squaredNorm();
     out->c.resize(2);
@@ -287,9 +278,6 @@ class BallNlp : public Nlp {
     const double n = variables();
     return 0.5 * n * (2 - 1 / std::sqrt(n)) * (2 - 1 / std::sqrt(n));
   }
-
- private:
-  Eigen::VectorXd lower_, upper_, c_lower_, c_upper_, scale_;
 };
 
 // Forwards to an Nlp and records every point evaluated in full with its f and violation h.
@@ -318,10 +306,9 @@ SolverOptions WithSearch(PatternSearchOptions::Search search, PatternSearchOptio
 
 // min (x - x*)^T Q (x - x*) / 2 over [-3, 3]^n, Q = R diag(1 .. 100) R^T for a random rotation R:
 // an ill-conditioned valley the coordinate poll zigzags along. No constraints.
-class ValleyNlp : public Nlp {
+class ValleyNlp : public testing::BoundedNlp {
  public:
-  explicit ValleyNlp(int n)
-      : lower_(Eigen::VectorXd::Constant(n, -3)), upper_(Eigen::VectorXd::Constant(n, 3)), scale_(Eigen::VectorXd::Constant(n, 6)) {
+  explicit ValleyNlp(int n) : BoundedNlp(Eigen::VectorXd::Constant(n, -3), Eigen::VectorXd::Constant(n, 3)) {
     std::mt19937_64 rng(5);
     std::normal_distribution<double> normal;
     Eigen::MatrixXd m(n, n);
@@ -332,14 +319,6 @@ class ValleyNlp : public Nlp {
     q_ = r * d.asDiagonal() * r.transpose();
     x_star_ = Eigen::VectorXd::LinSpaced(n, -1, 1.5);
   }
-  int variables() const override { return static_cast<int>(lower_.size()); }
-  int constraints() const override { return 0; }
-  const Eigen::VectorXd& lower() const override { return lower_; }
-  const Eigen::VectorXd& upper() const override { return upper_; }
-  const Eigen::VectorXd& constraint_lower() const override { return none_; }
-  const Eigen::VectorXd& constraint_upper() const override { return none_; }
-  const Eigen::VectorXd& scale() const override { return scale_; }
-  bool smooth() const override { return true; }
   bool Evaluate(const Eigen::VectorXd& x, bool, NlpPoint* out) const override {
     out->f = 0.5 * (x - x_star_).dot(q_ * (x - x_star_));
     out->c.resize(0);
@@ -348,7 +327,7 @@ class ValleyNlp : public Nlp {
   const Eigen::VectorXd& x_star() const { return x_star_; }
 
  private:
-  Eigen::VectorXd lower_, upper_, scale_, none_, x_star_;
+  Eigen::VectorXd x_star_;
   Eigen::MatrixXd q_;
 };
 

@@ -4,6 +4,7 @@
 // constraint that a step without the constraints' linearisation cannot follow.
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -16,19 +17,10 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // f = |x - a|^2 / 2 (a Gauss-Newton Nlp with H = I), box [lo, hi], and rows c(x) <= c_U.
-class QuadraticNlp : public Nlp {
+class QuadraticNlp : public testing::BoundedNlp {
  public:
-  QuadraticNlp(Eigen::VectorXd a, Eigen::VectorXd lo, Eigen::VectorXd hi, Eigen::VectorXd c_upper)
-      : a_(std::move(a)), lower_(std::move(lo)), upper_(std::move(hi)), c_upper_(std::move(c_upper)),
-        c_lower_(Eigen::VectorXd::Constant(c_upper_.size(), -kInf)), scale_(upper_ - lower_) {}
-  int variables() const override { return static_cast<int>(a_.size()); }
-  int constraints() const override { return static_cast<int>(c_upper_.size()); }
-  const Eigen::VectorXd& lower() const override { return lower_; }
-  const Eigen::VectorXd& upper() const override { return upper_; }
-  const Eigen::VectorXd& constraint_lower() const override { return c_lower_; }
-  const Eigen::VectorXd& constraint_upper() const override { return c_upper_; }
-  const Eigen::VectorXd& scale() const override { return scale_; }
-  bool smooth() const override { return true; }
+  QuadraticNlp(Eigen::VectorXd a, Eigen::VectorXd lo, Eigen::VectorXd hi, const Eigen::VectorXd& c_upper)
+      : BoundedNlp(std::move(lo), std::move(hi), Eigen::VectorXd::Constant(c_upper.size(), -kInf), c_upper), a_(std::move(a)) {}
   bool gauss_newton() const override { return true; }
   bool Evaluate(const Eigen::VectorXd& x, bool derivatives, NlpPoint* out) const override {
     out->f = 0.5 * (x - a_).squaredNorm();
@@ -44,7 +36,7 @@ class QuadraticNlp : public Nlp {
   virtual void Rows(const Eigen::VectorXd& x, Eigen::VectorXd* c, Eigen::MatrixXd* jac) const = 0;
 
  private:
-  Eigen::VectorXd a_, lower_, upper_, c_upper_, c_lower_, scale_;
+  Eigen::VectorXd a_;
 };
 
 // Rows x_1 + x_2 <= 1.5 and x_3 >= -5 written as -x_3 <= 5 (never active).
