@@ -101,7 +101,15 @@ TEST(OptimizeKind, ReadsThePatternSearchStallRule) {
   EXPECT_EQ(off.solver.pattern.stall_iterations, 0);
   EXPECT_EQ(off.solver.pattern.stall_tolerance, 1e-6);
   Json bad = PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "stall_tolerance": -1})");
-  ExpectError(bad, "invalid_spec", "/spec/backend");
+  ExpectError(bad, "invalid_spec", "/spec/backend/stall_tolerance");
+  const optimize::OptimizeSpec set = optimize::testing::Read(
+      PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "mesh_tolerance": 1e-5})"));
+  EXPECT_EQ(set.solver.pattern.mesh_tolerance, 1e-5);
+  EXPECT_FALSE(set.solver.pattern.stall_iterations.has_value());
+  ExpectError(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "mesh_tolerance": 0})"), "invalid_spec",
+              "/spec/backend/mesh_tolerance");
+  ExpectError(PendulumSpec("[1,2]", "tight", "strict", R"({"name": "pattern_search", "mesh_tolerance": "fine"})"),
+              "invalid_spec", "/spec/backend/mesh_tolerance");
 }
 
 TEST(OptimizeKind, ReadsTheIpoptMuOracle) {

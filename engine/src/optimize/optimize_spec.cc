@@ -226,13 +226,19 @@ void ReadBackend(const Reader& spec, OptimizeSpec* s) {
       o.pattern.initial_mesh = b->Number("initial_mesh", o.pattern.initial_mesh);
       o.pattern.expansion = b->Number("expansion", o.pattern.expansion);
       o.pattern.contraction = b->Number("contraction", o.pattern.contraction);
-      if (b->Has("mesh_tolerance")) o.pattern.mesh_tolerance = b->Number("mesh_tolerance");
+      if (b->Has("mesh_tolerance")) {
+        o.pattern.mesh_tolerance = b->Number("mesh_tolerance");
+        if (!(*o.pattern.mesh_tolerance > 0)) b->At("mesh_tolerance").Fail("must be > 0");
+      }
       o.pattern.max_evaluations = static_cast<int>(b->IntegerIn("max_evaluations", 0, 100000000, 0));
       o.pattern.max_iterations = static_cast<int>(b->IntegerIn("max_iterations", 0, 100000000, 0));
       o.pattern.opportunistic = b->Bool("opportunistic", true);
       if (b->Has("stall_iterations"))
         o.pattern.stall_iterations = static_cast<int>(b->IntegerIn("stall_iterations", 0, 100000000, 0));
-      if (b->Has("stall_tolerance")) o.pattern.stall_tolerance = b->Number("stall_tolerance");
+      if (b->Has("stall_tolerance")) {
+        o.pattern.stall_tolerance = b->Number("stall_tolerance");
+        if (!(*o.pattern.stall_tolerance >= 0)) b->At("stall_tolerance").Fail("must be >= 0");
+      }
       o.pattern.variable_projection = b->Bool("variable_projection", o.pattern.variable_projection);
       if (b->Has("search")) {
         const std::string search = b->String("search");
