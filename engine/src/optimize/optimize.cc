@@ -95,8 +95,8 @@ constexpr int kCorrections = 6;
 // from d = 0, equality-constrained steps on a working set of rows and bound-fixed variables,
 // a ratio test that adds the first blocking row or bound, and the most negative multiplier
 // dropped at each working-set optimum. B is positive definite, so q has one minimiser there.
-// Returns false when a solve gives a non-finite step (the step so far is kept in *d).
-bool ActiveSetStep(const Eigen::MatrixXd& b, const Eigen::VectorXd& g, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+// A solve that gives a non-finite step ends it with the step so far in *d.
+void ActiveSetStep(const Eigen::MatrixXd& b, const Eigen::VectorXd& g, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                    const Eigen::MatrixXd& gm, const Eigen::VectorXd& e, std::vector<signed char>* fixed, Eigen::VectorXd* d,
                    std::vector<Eigen::Index>* working) {
   const Eigen::Index n = g.size(), m = gm.rows();
@@ -143,7 +143,7 @@ bool ActiveSetStep(const Eigen::MatrixXd& b, const Eigen::VectorXd& g, const Eig
         nu = (gw * bg).completeOrthogonalDecomposition().solve(gw * p_f);
         p_f -= bg * nu;
       }
-      if (!p_f.allFinite() || !nu.allFinite()) return false;
+      if (!p_f.allFinite() || !nu.allFinite()) return;
     }
     Eigen::VectorXd p = Eigen::VectorXd::Zero(n);
     p(free) = p_f;
@@ -195,10 +195,9 @@ bool ActiveSetStep(const Eigen::MatrixXd& b, const Eigen::VectorXd& g, const Eig
     } else if (drop_var >= 0) {
       (*fixed)[static_cast<std::size_t>(drop_var)] = 0;
     } else {
-      return true;
+      return;
     }
   }
-  return true;
 }
 
 }  // namespace
@@ -214,13 +213,86 @@ SolveStatus TrialStatus(const SolverResult& solve, const DesignFigures& figures,
   return s;
 }
 
+namespace {
+
+// The Nlp's finite constraint bounds as rows "G d <= e" of the polish step: an upper bound as
+// +row, a lower bound as -row.
+struct ConstraintRows {
+  std::vector<Eigen::Index> index;  // into c
+  std::vector<double> sign;
+  // How far row k's constraint lies beyond its bound at c (> 0: violated).
+  double Beyond(const Nlp& nlp, std::size_t k, const Eigen::VectorXd& c) const {
+    const Eigen::Index i = index[k];
+    return sign[k] > 0 ? c(i) - nlp.constraint_upper()(i) : nlp.constraint_lower()(i) - c(i);
+  }
+};
+
+ConstraintRows FiniteRows(const Nlp& nlp) {
+  ConstraintRows rows;
+  for (Eigen::Index i = 0; i < nlp.constraints(); ++i) {
+    if (std::isfinite(nlp.constraint_upper()(i))) rows.index.push_back(i), rows.sign.push_back(1);
+    if (std::isfinite(nlp.constraint_lower()(i))) rows.index.push_back(i), rows.sign.push_back(-1);
+  }
+  return rows;
+}
+
+// Second-order correction of a polish step to xt (evaluated in *q) that lowered f but left the
+// violation above h_allowed: a curved constraint that the step held to first order has moved off
+// its level. Up to kCorrections least-change moves (B's metric over the free variables, the
+// Jacobian gm at the step's origin p) back onto the working set's levels and out of any newly
+// violated row. On success *xt and *q are the corrected point; it counts its evaluations.
+void Correct(const Nlp& nlp, const ConstraintRows& rows, const Eigen::MatrixXd& gm, const Eigen::MatrixXd& b,
+             const std::vector<signed char>& fixed, const std::vector<Eigen::Index>& working, const NlpPoint& p,
+             double h_allowed, bool objective_first, Eigen::VectorXd* xt, NlpPoint* q, SolverResult* r) {
+  std::vector<Eigen::Index> free;
+  for (std::size_t i = 0; i < fixed.size(); ++i)
+    if (fixed[i] == 0) free.push_back(static_cast<Eigen::Index>(i));
+  if (free.empty()) return;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(b(free, free));
+  Eigen::VectorXd xc = *xt;
+  NlpPoint qc = *q;
+  double h_last = Violation(nlp, *xt, q->c);
+  for (int k = 0; k < kCorrections; ++k) {
+    std::vector<Eigen::Index> soc(working);
+    Eigen::VectorXd excess(gm.rows());
+    for (std::size_t j = 0; j < rows.index.size(); ++j) {
+      const auto row = static_cast<Eigen::Index>(j);
+      excess(row) = rows.Beyond(nlp, j, qc.c) - std::max(0.0, rows.Beyond(nlp, j, p.c));
+      if (excess(row) > 0 && std::find(soc.begin(), soc.end(), row) == soc.end()) soc.push_back(row);
+    }
+    if (soc.empty()) return;
+    const Eigen::MatrixXd gf = gm(soc, free);
+    const Eigen::MatrixXd bg = ldlt.solve(gf.transpose());  // B^-1 G'
+    // (A complex pair's two real parts give one row twice: the minimum-norm solution.)
+    const Eigen::VectorXd dc = bg * (gf * bg).completeOrthogonalDecomposition().solve(-excess(soc));
+    if (!dc.allFinite()) return;
+    xc(free) += dc;
+    xc = xc.cwiseMax(nlp.lower()).cwiseMin(nlp.upper());
+    ++r->evaluations;
+    double fc = 0;
+    if ((objective_first && !(nlp.EvaluateObjective(xc, &fc) && fc < p.f)) || !nlp.Evaluate(xc, false, &qc) || !(qc.f < p.f))
+      return;
+    const double hc = Violation(nlp, xc, qc.c);
+    if (hc <= h_allowed) {
+      *xt = xc;
+      *q = std::move(qc);
+      return;
+    }
+    if (!(hc < h_last)) return;
+    h_last = hc;
+  }
+}
+
+}  // namespace
+
 // Levenberg-Marquardt on f = |r|^2 / 2 with the Nlp's Gauss-Newton Hessian H and gradient g,
 // each step the minimiser of d'(H + mu (diag H + eps)) d / 2 + g'd within the box and the
 // linearised constraints (ActiveSetStep): a constraint at or beyond its bound is held there to
 // first order, so the polish can follow an active eigenvalue constraint instead of stopping at
-// it. A step is accepted when f falls and the violation (bounds, linear and eigenvalue
-// constraints) stays within the start's, or within (phi_tolerance / 10)^2 (a curved
-// constraint's second-order term: 1e-7 in Re lambda by default).
+// it; Correct then takes a curved constraint back to its level. A step is accepted when f falls
+// and the violation (bounds, linear and eigenvalue constraints) stays within the start's, or
+// within (phi_tolerance / 10)^2 (a curved constraint's second-order term: 1e-7 in Re lambda by
+// default).
 void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* r) {
   if (max_steps <= 0 || !nlp.gauss_newton() || r->x.size() != nlp.variables()) return;
   const auto start = std::chrono::steady_clock::now();
@@ -236,23 +308,18 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
   const int n = nlp.variables();
   const bool objective_first = design_nlp != nullptr && design_nlp->problem().formulation == Formulation::kStrict;
   const Eigen::VectorXd &lower = nlp.lower(), &upper = nlp.upper();
-  const Eigen::VectorXd &c_lower = nlp.constraint_lower(), &c_upper = nlp.constraint_upper();
+  const ConstraintRows rows = FiniteRows(nlp);
+  const auto m = static_cast<Eigen::Index>(rows.index.size());
   double mu = 1e-4;
   for (int step = 0; step < 4 * max_steps && r->polish_steps < max_steps; ++step) {
     if (!(p.f > kRoundOffF) || ctx.ShouldStop()) break;  // J ~ 1e-13: round-off
     // The constraints' linearisations G d <= e at x, e >= 0: a violated one may not get worse.
-    std::vector<Eigen::Index> rows;
-    std::vector<double> sign;
-    for (Eigen::Index i = 0; i < p.c.size(); ++i) {
-      if (std::isfinite(c_upper(i))) rows.push_back(i), sign.push_back(1);
-      if (std::isfinite(c_lower(i))) rows.push_back(i), sign.push_back(-1);
-    }
-    Eigen::MatrixXd gm(static_cast<Eigen::Index>(rows.size()), n);
-    Eigen::VectorXd e(static_cast<Eigen::Index>(rows.size()));
-    for (std::size_t k = 0; k < rows.size(); ++k) {
-      const Eigen::Index i = rows[k], row = static_cast<Eigen::Index>(k);
-      gm.row(row) = sign[k] * p.jac.row(i);
-      e(row) = std::max(0.0, sign[k] > 0 ? c_upper(i) - p.c(i) : p.c(i) - c_lower(i));
+    Eigen::MatrixXd gm(m, n);
+    Eigen::VectorXd e(m);
+    for (std::size_t k = 0; k < rows.index.size(); ++k) {
+      const auto row = static_cast<Eigen::Index>(k);
+      gm.row(row) = rows.sign[k] * p.jac.row(rows.index[k]);
+      e(row) = std::max(0.0, -rows.Beyond(nlp, k, p.c));
     }
     const Eigen::VectorXd lo = (lower - x).cwiseMin(0.0), hi = (upper - x).cwiseMax(0.0);
     std::vector<signed char> fixed(static_cast<std::size_t>(n), 0);
@@ -273,54 +340,12 @@ void Polish(const Nlp& nlp, int max_steps, const JobContext& ctx, SolverResult* 
     // the eigen-decomposition, with the same outcome as a full evaluation's. (The relaxed
     // formulation's objective is its whole evaluation.)
     double ft = 0;
-    bool ok = d.allFinite() && d.squaredNorm() > 0 &&
-              (!objective_first || (nlp.EvaluateObjective(xt, &ft) && ft < p.f)) && nlp.Evaluate(xt, false, &q);
-    // Second-order correction: a curved constraint that the step held to first order has moved
-    // off its level. Up to kCorrections least-change moves (B's metric, the free variables, the
-    // same Jacobian) back onto the working set's levels and out of any newly violated row.
-    if (ok && q.f < p.f && Violation(nlp, xt, q.c) > h_allowed && !rows.empty()) {
-      std::vector<Eigen::Index> free;
-      for (int i = 0; i < n; ++i)
-        if (fixed[static_cast<std::size_t>(i)] == 0) free.push_back(i);
-      const auto nf = static_cast<Eigen::Index>(free.size());
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(b(free, free));
-      Eigen::VectorXd xc = xt;
-      NlpPoint qc = q;
-      double h_last = Violation(nlp, xt, q.c);
-      for (int k = 0; k < kCorrections && nf > 0; ++k) {
-        std::vector<Eigen::Index> soc(working);
-        Eigen::VectorXd excess(gm.rows());
-        for (std::size_t j = 0; j < rows.size(); ++j) {
-          const Eigen::Index i = rows[j], row = static_cast<Eigen::Index>(j);
-          const double now = sign[j] > 0 ? qc.c(i) - c_upper(i) : c_lower(i) - qc.c(i);
-          const double before = sign[j] > 0 ? p.c(i) - c_upper(i) : c_lower(i) - p.c(i);
-          excess(row) = now - std::max(0.0, before);
-          if (excess(row) > 0 && std::find(soc.begin(), soc.end(), row) == soc.end()) soc.push_back(row);
-        }
-        if (soc.empty()) break;
-        const Eigen::MatrixXd gf = gm(soc, free);
-        const Eigen::VectorXd target = -excess(soc);
-        const Eigen::MatrixXd bg = ldlt.solve(gf.transpose());  // B^-1 G'
-        // (A complex pair's two real parts give one row twice: the minimum-norm solution.)
-        const Eigen::VectorXd dc = bg * (gf * bg).completeOrthogonalDecomposition().solve(target);
-        if (!dc.allFinite()) break;
-        xc(free) += dc;
-        xc = xc.cwiseMax(lower).cwiseMin(upper);
-        ++r->evaluations;
-        double fc = 0;
-        if ((objective_first && !(nlp.EvaluateObjective(xc, &fc) && fc < p.f)) || !nlp.Evaluate(xc, false, &qc) || !(qc.f < p.f))
-          break;
-        const double hc = Violation(nlp, xc, qc.c);
-        if (hc <= h_allowed) {
-          xt = xc;
-          q = std::move(qc);
-          break;
-        }
-        if (!(hc < h_last)) break;
-        h_last = hc;
-      }
-    }
-    if (ok && q.f < p.f && Violation(nlp, xt, q.c) <= h_allowed) {
+    const bool ok = d.allFinite() && d.squaredNorm() > 0 &&
+                    (!objective_first || (nlp.EvaluateObjective(xt, &ft) && ft < p.f)) && nlp.Evaluate(xt, false, &q) &&
+                    q.f < p.f;
+    if (ok && m > 0 && Violation(nlp, xt, q.c) > h_allowed)
+      Correct(nlp, rows, gm, b, fixed, working, p, h_allowed, objective_first, &xt, &q, r);
+    if (ok && Violation(nlp, xt, q.c) <= h_allowed) {
       NlpPoint qd;
       ++r->evaluations;
       if (!nlp.Evaluate(xt, true, &qd)) break;
